@@ -1,0 +1,31 @@
+//! Command-line interface: one file per subcommand, each a thin layer over one library call.
+//!
+//! Exit codes (documented in the README): 0 success and every check held; 1 the run completed but a
+//! check failed; 2 bad input (file, field or value) or any other error.
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+pub mod model;
+
+/// skyhook — design optimal active-suspension controllers for railway vehicles and prove them.
+#[derive(Parser, Debug)]
+#[command(name = "skyhook", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands, in pipeline order.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Assemble a vehicle's linear state-space model; print its signals and passive modes.
+    Model(model::Args),
+}
+
+/// Run one parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Model(a) => model::run(a),
+    }
+}

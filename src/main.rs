@@ -1,0 +1,16 @@
+//! `skyhook` binary: parse arguments, run one subcommand, map the outcome to an exit code.
+//!
+//! Exit codes: 0 success (and every check held), 1 a check failed, 2 bad input or an error.
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    use clap::Parser;
+    let cli = skyhook::cli::Cli::parse();
+    match skyhook::cli::run(cli) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,4 @@
+//! Physics: the single home of each equation — bodies and small-angle kinematics, suspension
+//! elements, wheel–rail creep, gas flow, pneumatic and hydraulic actuators — each with its
+//! linearisation next to its nonlinear form.
+pub mod gas;

@@ -1,0 +1,2 @@
+//! Reports: gain files, tables, plots — every file written atomically.
+pub mod atomic;
