@@ -25,3 +25,4 @@ pub mod model;
 pub mod physics;
 pub mod report;
 pub mod sim;
+pub mod synth;

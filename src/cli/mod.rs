@@ -5,6 +5,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod design;
 pub mod model;
 
 /// skyhook — design optimal active-suspension controllers for railway vehicles and prove them.
@@ -19,6 +20,8 @@ pub struct Cli {
 /// The subcommands, in pipeline order.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// The main job: model → synthesis → checks → gain files and plots, into out/<model>/.
+    Design(design::Args),
     /// Assemble a vehicle's linear state-space model; print its signals and passive modes.
     Model(model::Args),
 }
@@ -26,6 +29,7 @@ pub enum Command {
 /// Run one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Design(a) => design::run(a),
         Command::Model(a) => model::run(a),
     }
 }

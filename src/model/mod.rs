@@ -2,6 +2,7 @@
 //! cases — parsed with the JSON path of every error, validated, in SI units.
 pub mod error;
 pub mod quantity;
+pub mod spec;
 pub mod vehicle;
 
 pub use error::ModelError;
