@@ -1,1 +1,103 @@
-//! (module under construction: see the issues)
+//! # control — Riccati, Lyapunov and Sylvester equations (knows nothing of trains)
+//!
+//! ## Equations
+//!
+//! **CARE** (continuous time), stabilising solution X = Xᵀ ⪰ 0 of
+//!
+//! $$A^\top X + X A - (X B + N) R^{-1} (B^\top X + N^\top) + Q = 0,\qquad K = R^{-1}(B^\top X + N^\top),$$
+//!
+//! so that A − BK is Hurwitz (u = −Kx minimises ∫ xᵀQx + 2xᵀNu + uᵀRu dt).
+//!
+//! **DARE** (discrete time), stabilising solution of
+//!
+//! $$A^\top X A - X - (A^\top X B + N)(R + B^\top X B)^{-1}(B^\top X A + N^\top) + Q = 0,\qquad
+//! K = (R + B^\top X B)^{-1}(B^\top X A + N^\top),$$
+//!
+//! so that all eigenvalues of A − BK lie inside the unit circle.
+//!
+//! The cross term is removed by the usual reduction Ã = A − BR⁻¹Nᵀ, Q̃ = Q − NR⁻¹Nᵀ,
+//! G = BR⁻¹Bᵀ, giving ÃᵀX + XÃ − XGX + Q̃ = 0 (CARE) and X = ÃᵀX(I + GX)⁻¹Ã + Q̃ (DARE).
+//!
+//! ## Relative residual (used everywhere: certificate, tests, CLI)
+//!
+//! CARE: ‖Res‖_F / (‖Q̃‖_F + 2‖Ã‖_F‖X‖_F + ‖G‖_F‖X‖_F²), Res = ÃᵀX + XÃ − XGX + Q̃.
+//!
+//! DARE (the analogous form: the sum of the norms of the terms): ‖Res‖_F / (‖Q̃‖_F + ‖X‖_F +
+//! ‖ÃᵀXÃ‖_F + ‖ÃᵀXB(R + BᵀXB)⁻¹BᵀXÃ‖_F), Res = ÃᵀXÃ − X − ÃᵀXB(R + BᵀXB)⁻¹BᵀXÃ + Q̃.
+//!
+//! ## Method
+//!
+//! 1. **Validation**: shapes, finiteness, symmetry of Q and R (‖M − Mᵀ‖_F ≤ 100·n·ε·‖M‖_F), R ≻ 0
+//!    (Cholesky), Q̃ ⪰ 0 with λ_min(Q̃) ≥ −n·ε·max(‖Q‖_F, ‖NR⁻¹Nᵀ‖_F).
+//! 2. **Scaling**: X = s·X̂ with s = √(‖Q̃‖_F/‖G‖_F), so the scaled Hamiltonian has
+//!    ‖sG‖_F = ‖Q̃/s‖_F (Petkov, Christov & Konstantinov 1991; SLICOT SB02MD's scaling option).
+//! 3. **Stable invariant subspace without eigenvalue reordering**: the matrix sign function
+//!    (Roberts 1971; Denman & Beavers 1976) by Newton's iteration with determinant scaling
+//!    (Byers 1987; Kenney & Laub 1995, "The matrix sign function", IEEE TAC 40(8)), carried out on
+//!    the symmetric matrix W = J·H so that the Hamiltonian structure is preserved (Byers 1987).
+//!    For the DARE, the symplectic pencil (L, M) = ([Ã 0; −Q̃ I], [I G; 0 Ãᵀ]) is mapped by the
+//!    Cayley transform H_c = (L + M)⁻¹(L − M), which sends the unit disc to the left half plane
+//!    (Gardiner & Laub 1986, "A generalization of the matrix-sign-function solution for algebraic
+//!    Riccati equations", IJC 44). λ = −1 lies on the unit circle, so L + M is nonsingular whenever
+//!    the problem has a dichotomy. X solves [S₁₂; S₂₂ + I]X = −[S₁₁ + I; S₂₁] (least squares, QR).
+//!    The sign-function route replaces the Schur method with reordering (Laub 1979, "A Schur
+//!    method for solving algebraic Riccati equations", IEEE TAC 24; Arnold & Laub 1984,
+//!    "Generalized eigenproblem algorithms and software for algebraic Riccati equations",
+//!    Proc. IEEE 72; reordering by Bai & Demmel 1993) because faer 0.24 exposes no reordering; it
+//!    is backward stable in practice when followed by Newton refinement (Benner 1997).
+//! 4. **Refinement**: Newton–Kleinman (Kleinman 1968) in correction form, AcᵀΔ + ΔAc = −Res(X),
+//!    X ← X + Δ (DARE: Hewer 1971, AcᵀΔAc − Δ = −Res(X)), each step accepted only if it lowers
+//!    the relative residual; stops at `refinement_target_factor`·n·ε or on stagnation. The
+//!    Lyapunov/Stein equations are solved by Bartels–Stewart ([`lyapunov`]).
+//! 5. **Checks**: A − BK stable; the distance of its eigenvalues (= the stable eigenvalues of the
+//!    Hamiltonian/pencil) from the stability boundary above 2·n·ε·‖H‖_F (scaled H; DARE: of the
+//!    pencil [L, M]); relative residual ≤ `max_relative_residual`.
+//! 6. **Certificate** in the sense of SLICOT SB02RD (Byers 1985; Kenney & Hewer 1990; Ghavimi &
+//!    Laub 1995): with Ω(Z) = AcᵀZ + ZAc (DARE: AcᵀZAc − Z) on the closed loop, `sep⁻¹` =
+//!    ‖Ω⁻¹‖₁ of the n²×n² operator matrix is estimated by Hager's method (Hager 1984; Higham 1988,
+//!    the estimator in LAPACK xLACN2, as SB02RD uses it); it is a lower bound of ‖Ω⁻¹‖₁ and within
+//!    a factor n of ‖Ω⁻¹‖₂. Then
+//!    - `condition_estimate` κ = ‖Ω⁻¹‖·(‖Q̃‖_F + 2‖Ã‖_F‖X‖_F + ‖G‖_F‖X‖_F²)/‖X‖_F (DARE: the
+//!      residual denominator), an upper bound of Byers' condition number up to the norm estimate;
+//!    - `forward_error_estimate` = (‖Ω⁻¹(Res)‖_F + ‖Ω⁻¹‖·γ)/‖X‖_F with γ = (n + 4)·ε·denominator
+//!      the rounding error of the computed residual: the first-order error ΔX ≈ −Ω⁻¹(Res)
+//!      (one more Newton step) plus what rounding hides.
+//!
+//! ## Preconditions
+//!
+//! (A, B) stabilisable, (Q̃, A) detectable (no unobservable mode on the stability boundary), R ≻ 0.
+//!
+//! ## FAQ — which modelling mistake each error usually means
+//!
+//! | error | likely cause |
+//! |---|---|
+//! | `NonFinite` | a parameter missing in the model (NaN from 0/0), or a unit slip overflowing. |
+//! | `DimensionMismatch`, `Empty` | B built for a different state order; R sized by a different actuator count. |
+//! | `NotSymmetric` | Q or R typed by hand with a transposed entry. |
+//! | `NotPositiveDefinite` (R) | an actuator with zero or negative control weight. |
+//! | `NotPositiveSemidefinite` | a cross weight N too large for R (Q − NR⁻¹Nᵀ indefinite), or a sign slip in Q. |
+//! | `NotStabilisable` | an unstable or marginal mode no actuator reaches (e.g. a rigid-body drift with no force on it); the eigenvalue is named. |
+//! | `NotDichotomic` | an undamped mode invisible to the cost (Q gives it no weight) or unreachable by the inputs: give it weight, damping or an actuator. |
+//! | `NotStabilising` | usually one of the two above at a milder level; check (A, B) and (Q, A). |
+//! | `ResidualTooLarge` | extremely ill-conditioned data (weights spanning many decades): rescale units. |
+//! | `SingularEquation` | Lyapunov/Sylvester with eigenvalues λᵢ + μⱼ = 0 (e.g. an unstable A given to `lyap`). |
+//!
+//! ## Other tools
+//!
+//! [`lyapunov`] (continuous/discrete Lyapunov, Sylvester), [`covariance`] (H2 / rms),
+//! [`kalman`] (filter gain by the dual CARE), [`discretize`] (ZOH and sampled-LQR weights),
+//! [`benchmarks`] (CAREX/DAREX generators and seeded random systems).
+
+pub mod benchmarks;
+pub mod covariance;
+pub mod discretize;
+pub mod error;
+pub mod kalman;
+pub mod lyapunov;
+pub mod riccati;
+
+pub use error::{ControlError, RiccatiError};
+pub use riccati::{
+    care_relative_residual, dare_relative_residual, solve_care, solve_dare, Certificate,
+    RiccatiSettings, RiccatiSolution,
+};

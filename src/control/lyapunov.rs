@@ -1,0 +1,614 @@
+//! Lyapunov, Stein and Sylvester equations by the Bartels–Stewart method.
+//!
+//! | equation | function |
+//! |---|---|
+//! | $A X + X A^\top + Q = 0$ | [`lyap`] |
+//! | $A^\top X + X A + Q = 0$ | [`lyap_t`] |
+//! | $A X A^\top - X + Q = 0$ | [`dlyap`] |
+//! | $A^\top X A - X + Q = 0$ | [`dlyap_t`] |
+//! | $A X + X B = C$ | [`sylvester`] |
+//!
+//! Method: reduce the coefficient matrices to real Schur form $A = U T U^\top$ (T upper
+//! quasi-triangular, 1×1 and 2×2 diagonal blocks), solve the transformed equation block by block
+//! (Bartels & Stewart 1972, "Solution of the matrix equation AX + XB = C", CACM 15(9); the
+//! discrete case as in Barraud 1977), each block a Kronecker system of order ≤ 4 solved by Gaussian
+//! elimination with complete pivoting, then transform back. Cost O(n³).
+//!
+//! The real Schur form comes from `nalgebra` (Francis double-shift QR): faer 0.24 keeps its real
+//! Schur routine crate-private.
+//!
+//! A Kronecker block whose pivot falls below `ε·max|entries|` means the equation is (numerically)
+//! singular — eigenvalues with λᵢ + μⱼ ≈ 0 (continuous) or λᵢ μⱼ ≈ 1 (discrete) — and is reported as
+//! [`ControlError::SingularEquation`] instead of being perturbed silently.
+#![allow(non_snake_case)]
+
+use super::error::ControlError;
+use faer::{Mat, MatRef};
+
+/// A real Schur decomposition `M = U T Uᵀ` with its diagonal block structure.
+#[derive(Clone, Debug)]
+pub struct RealSchur {
+    /// Orthogonal factor U (n×n).
+    pub u: Mat<f64>,
+    /// Upper quasi-triangular factor T (n×n); entries below the block diagonal are exactly zero.
+    pub t: Mat<f64>,
+    /// Diagonal blocks as (start, size) with size 1 or 2, in order.
+    pub blocks: Vec<(usize, usize)>,
+}
+
+impl RealSchur {
+    /// Compute the real Schur form of a square matrix.
+    pub fn new(m: MatRef<'_, f64>) -> Result<Self, ControlError> {
+        let n = m.nrows();
+        if n != m.ncols() {
+            return Err(ControlError::DimensionMismatch {
+                matrix: "Schur input",
+                expected: (n, n),
+                found: (m.nrows(), m.ncols()),
+            });
+        }
+        if n == 0 {
+            return Ok(Self {
+                u: Mat::zeros(0, 0),
+                t: Mat::zeros(0, 0),
+                blocks: vec![],
+            });
+        }
+        let nm = nalgebra::DMatrix::from_fn(n, n, |i, j| m[(i, j)]);
+        let schur = nalgebra::linalg::Schur::try_new(nm, f64::EPSILON, 100 * n.max(10))
+            .ok_or(ControlError::NoConvergence { stage: "real Schur form" })?;
+        let (q, tt) = schur.unpack();
+        let u = Mat::from_fn(n, n, |i, j| q[(i, j)]);
+        let mut t = Mat::from_fn(n, n, |i, j| tt[(i, j)]);
+        let scale = t.norm_max().max(f64::MIN_POSITIVE);
+        let mut blocks = Vec::new();
+        let mut i = 0;
+        while i < n {
+            let two = i + 1 < n && t[(i + 1, i)] != 0.0;
+            let size = if two { 2 } else { 1 };
+            // a subdiagonal entry directly after a 2×2 block would be an unconverged 3×3 block
+            if i + size < n && size == 2 && t[(i + 2, i + 1)].abs() > 1e3 * f64::EPSILON * scale {
+                return Err(ControlError::NoConvergence { stage: "real Schur form (block structure)" });
+            }
+            blocks.push((i, size));
+            i += size;
+        }
+        // zero everything strictly below the block diagonal
+        let mut k = 0;
+        for &(s, sz) in &blocks {
+            for j in s..s + sz {
+                for r in (s + sz)..n {
+                    t[(r, j)] = 0.0;
+                }
+            }
+            k += sz;
+        }
+        debug_assert_eq!(k, n);
+        Ok(Self { u, t, blocks })
+    }
+
+    /// Eigenvalues of T as (re, im), in block order.
+    pub fn eigenvalues(&self) -> Vec<(f64, f64)> {
+        let mut out = Vec::with_capacity(self.t.nrows());
+        for &(s, sz) in &self.blocks {
+            if sz == 1 {
+                out.push((self.t[(s, s)], 0.0));
+            } else {
+                let (a, b, c, d) = (
+                    self.t[(s, s)],
+                    self.t[(s, s + 1)],
+                    self.t[(s + 1, s)],
+                    self.t[(s + 1, s + 1)],
+                );
+                let tr = 0.5 * (a + d);
+                let disc = 0.25 * (a - d) * (a - d) + b * c;
+                if disc >= 0.0 {
+                    let r = disc.sqrt();
+                    out.push((tr + r, 0.0));
+                    out.push((tr - r, 0.0));
+                } else {
+                    let r = (-disc).sqrt();
+                    out.push((tr, r));
+                    out.push((tr, -r));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Column-major dense scratch matrix used by the block solvers.
+struct Dense {
+    n: usize,
+    m: usize,
+    v: Vec<f64>,
+}
+
+impl Dense {
+    fn from_mat(a: MatRef<'_, f64>) -> Self {
+        let (n, m) = (a.nrows(), a.ncols());
+        let mut v = Vec::with_capacity(n * m);
+        for j in 0..m {
+            for i in 0..n {
+                v.push(a[(i, j)]);
+            }
+        }
+        Self { n, m, v }
+    }
+    fn transposed(a: MatRef<'_, f64>) -> Self {
+        Self::from_mat(a.transpose())
+    }
+    #[inline(always)]
+    fn at(&self, i: usize, j: usize) -> f64 {
+        self.v[i + j * self.n]
+    }
+    #[inline(always)]
+    fn set(&mut self, i: usize, j: usize, x: f64) {
+        self.v[i + j * self.n] = x;
+    }
+    fn to_mat(&self) -> Mat<f64> {
+        Mat::from_fn(self.n, self.m, |i, j| self.at(i, j))
+    }
+}
+
+/// Solve a small dense system `M y = r` (order ≤ 4) by complete pivoting. Returns false when a
+/// pivot is below `smin`.
+fn small_solve(p: usize, m: &mut [[f64; 4]; 4], r: &mut [f64; 4], smin: f64) -> bool {
+    let mut perm_col = [0usize, 1, 2, 3];
+    for k in 0..p {
+        // complete pivot
+        let (mut bi, mut bj, mut bv) = (k, k, -1.0);
+        for i in k..p {
+            for j in k..p {
+                if m[i][j].abs() > bv {
+                    bv = m[i][j].abs();
+                    bi = i;
+                    bj = j;
+                }
+            }
+        }
+        if bv <= smin || !bv.is_finite() {
+            return false;
+        }
+        m.swap(k, bi);
+        r.swap(k, bi);
+        if bj != k {
+            for row in m.iter_mut() {
+                row.swap(k, bj);
+            }
+            perm_col.swap(k, bj);
+        }
+        for i in k + 1..p {
+            let f = m[i][k] / m[k][k];
+            if f != 0.0 {
+                for j in k..p {
+                    m[i][j] -= f * m[k][j];
+                }
+                r[i] -= f * r[k];
+            }
+        }
+    }
+    let mut y = [0.0; 4];
+    for k in (0..p).rev() {
+        let mut s = r[k];
+        for j in k + 1..p {
+            s -= m[k][j] * y[j];
+        }
+        y[k] = s / m[k][k];
+    }
+    let mut out = [0.0; 4];
+    for k in 0..p {
+        out[perm_col[k]] = y[k];
+    }
+    r[..p].copy_from_slice(&out[..p]);
+    true
+}
+
+/// Which equation the block solver handles.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// L Y + Y R = C
+    Sylvester,
+    /// L Y R − Y = C
+    Stein,
+}
+
+/// Solve `L Y + Y R = C` (Sylvester) or `L Y R − Y = C` (Stein) where L is quasi-triangular with
+/// block structure `lb` (upper if `l_upper`, else lower = transpose of an upper one with the same
+/// blocks) and likewise R.
+#[allow(clippy::too_many_arguments)]
+fn block_solve(
+    kind: Kind,
+    l: &Dense,
+    lb: &[(usize, usize)],
+    l_upper: bool,
+    r: &Dense,
+    rb: &[(usize, usize)],
+    r_upper: bool,
+    c: &Dense,
+) -> Result<Dense, ControlError> {
+    let n = l.n;
+    let m = r.n;
+    let mut y = Dense {
+        n,
+        m,
+        v: vec![0.0; n * m],
+    };
+    let lmax = l.v.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+    let rmax = r.v.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+    let smin = match kind {
+        Kind::Sylvester => f64::EPSILON * (lmax + rmax).max(f64::MIN_POSITIVE),
+        Kind::Stein => f64::EPSILON * (lmax * rmax).max(1.0),
+    };
+    // column-block order of R and row-block order of L
+    let col_order: Vec<(usize, usize)> = if r_upper {
+        rb.to_vec()
+    } else {
+        rb.iter().rev().copied().collect()
+    };
+    let row_order: Vec<(usize, usize)> = if l_upper {
+        lb.iter().rev().copied().collect()
+    } else {
+        lb.to_vec()
+    };
+    // G = Y·R_jj for finished blocks of the current column (Stein only)
+    let mut g = Dense {
+        n,
+        m: 2,
+        v: vec![0.0; n * 2],
+    };
+    let mut rhs = vec![0.0; n * 2];
+    let mut f = vec![0.0; n * 2];
+    for &(j0, bj) in &col_order {
+        // F = Σ_{l prior to j} Y_l R_lj, over columns already solved
+        let prior_cols: Box<dyn Iterator<Item = usize>> = if r_upper {
+            Box::new(0..j0)
+        } else {
+            Box::new(j0 + bj..m)
+        };
+        f.iter_mut().for_each(|x| *x = 0.0);
+        for lcol in prior_cols {
+            for jj in 0..bj {
+                let rv = r.at(lcol, j0 + jj);
+                if rv != 0.0 {
+                    let ycol = &y.v[lcol * n..(lcol + 1) * n];
+                    let fcol = &mut f[jj * n..(jj + 1) * n];
+                    for (fi, yi) in fcol.iter_mut().zip(ycol) {
+                        *fi += rv * yi;
+                    }
+                }
+            }
+        }
+        // rhs = C_j − F (Sylvester) or C_j − L F (Stein)
+        for jj in 0..bj {
+            for i in 0..n {
+                rhs[jj * n + i] = c.at(i, j0 + jj);
+            }
+            match kind {
+                Kind::Sylvester => {
+                    for i in 0..n {
+                        rhs[jj * n + i] -= f[jj * n + i];
+                    }
+                }
+                Kind::Stein => {
+                    for k in 0..n {
+                        let fk = f[jj * n + k];
+                        if fk != 0.0 {
+                            for i in 0..n {
+                                rhs[jj * n + i] -= l.at(i, k) * fk;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // row blocks
+        for &(i0, bi) in &row_order {
+            let prior_rows: std::ops::Range<usize> = if l_upper { i0 + bi..n } else { 0..i0 };
+            // s = rhs_i − Σ_{k prior} L_ik (Y_kj  or  G_kj)
+            let mut s = [[0.0f64; 2]; 2];
+            for ii in 0..bi {
+                for jj in 0..bj {
+                    let mut acc = rhs[jj * n + i0 + ii];
+                    for k in prior_rows.clone() {
+                        let src = match kind {
+                            Kind::Sylvester => y.at(k, j0 + jj),
+                            Kind::Stein => g.at(k, jj),
+                        };
+                        acc -= l.at(i0 + ii, k) * src;
+                    }
+                    s[ii][jj] = acc;
+                }
+            }
+            // Kronecker system for the bi×bj block Z: vec index p = ii + jj*bi
+            let p = bi * bj;
+            let mut mm = [[0.0f64; 4]; 4];
+            let mut rr = [0.0f64; 4];
+            for jj in 0..bj {
+                for ii in 0..bi {
+                    let row = ii + jj * bi;
+                    rr[row] = s[ii][jj];
+                    for qj in 0..bj {
+                        for qi in 0..bi {
+                            let col = qi + qj * bi;
+                            let lv = l.at(i0 + ii, i0 + qi);
+                            let rv = r.at(j0 + qj, j0 + jj);
+                            let v = match kind {
+                                Kind::Sylvester => {
+                                    (if qj == jj { lv } else { 0.0 })
+                                        + (if qi == ii { rv } else { 0.0 })
+                                }
+                                Kind::Stein => lv * rv - if row == col { 1.0 } else { 0.0 },
+                            };
+                            mm[row][col] = v;
+                        }
+                    }
+                }
+            }
+            if !small_solve(p, &mut mm, &mut rr, smin) {
+                return Err(ControlError::SingularEquation {
+                    equation: match kind {
+                        Kind::Sylvester => "Sylvester/Lyapunov",
+                        Kind::Stein => "Stein (discrete Lyapunov)",
+                    },
+                    block: (i0, j0),
+                });
+            }
+            for jj in 0..bj {
+                for ii in 0..bi {
+                    y.set(i0 + ii, j0 + jj, rr[ii + jj * bi]);
+                }
+            }
+            if kind == Kind::Stein {
+                for ii in 0..bi {
+                    for jj in 0..bj {
+                        let mut acc = 0.0;
+                        for q in 0..bj {
+                            acc += y.at(i0 + ii, j0 + q) * r.at(j0 + q, j0 + jj);
+                        }
+                        g.set(i0 + ii, jj, acc);
+                    }
+                }
+            }
+        }
+    }
+    Ok(y)
+}
+
+fn check_square(name: &'static str, a: MatRef<'_, f64>) -> Result<(), ControlError> {
+    if a.nrows() != a.ncols() {
+        return Err(ControlError::DimensionMismatch {
+            matrix: name,
+            expected: (a.nrows(), a.nrows()),
+            found: (a.nrows(), a.ncols()),
+        });
+    }
+    Ok(())
+}
+
+fn check_shape(
+    name: &'static str,
+    a: MatRef<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), ControlError> {
+    if a.nrows() != rows || a.ncols() != cols {
+        return Err(ControlError::DimensionMismatch {
+            matrix: name,
+            expected: (rows, cols),
+            found: (a.nrows(), a.ncols()),
+        });
+    }
+    Ok(())
+}
+
+fn check_finite(name: &'static str, a: MatRef<'_, f64>) -> Result<(), ControlError> {
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            if !a[(i, j)].is_finite() {
+                return Err(ControlError::NonFinite {
+                    matrix: name,
+                    row: i,
+                    col: j,
+                    value: a[(i, j)],
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Operator `Z ↦ op(A)ᵀ Z + Z op(A)` (continuous) or `op(A)ᵀ Z op(A) − Z` (discrete) on a
+/// precomputed Schur form, solvable for many right-hand sides. With `adjoint`, the adjoint operator
+/// (`A Z + Z Aᵀ`, resp. `A Z Aᵀ − Z`) is solved instead.
+pub struct LyapunovOperator {
+    schur: RealSchur,
+    t: Dense,
+    tt: Dense,
+    discrete: bool,
+}
+
+impl LyapunovOperator {
+    /// Prepare the operator for `A` (computes the real Schur form once).
+    pub fn new(a: MatRef<'_, f64>, discrete: bool) -> Result<Self, ControlError> {
+        check_square("A", a)?;
+        check_finite("A", a)?;
+        let schur = RealSchur::new(a)?;
+        let t = Dense::from_mat(schur.t.as_ref());
+        let tt = Dense::transposed(schur.t.as_ref());
+        Ok(Self {
+            schur,
+            t,
+            tt,
+            discrete,
+        })
+    }
+
+    /// The Schur form in use.
+    pub fn schur(&self) -> &RealSchur {
+        &self.schur
+    }
+
+    /// Solve `Aᵀ X + X A = C` (continuous) or `Aᵀ X A − X = C` (discrete); with `adjoint`,
+    /// `A X + X Aᵀ = C` or `A X Aᵀ − X = C`.
+    pub fn solve(&self, c: MatRef<'_, f64>, adjoint: bool) -> Result<Mat<f64>, ControlError> {
+        let n = self.t.n;
+        check_shape("C", c, n, n)?;
+        let u = self.schur.u.as_ref();
+        let ct = u.transpose() * c * u;
+        let cd = Dense::from_mat(ct.as_ref());
+        let b = &self.schur.blocks;
+        let kind = if self.discrete {
+            Kind::Stein
+        } else {
+            Kind::Sylvester
+        };
+        // forward: Tᵀ Y + Y T  (L = Tᵀ lower, R = T upper); adjoint: T Y + Y Tᵀ
+        let y = if !adjoint {
+            block_solve(kind, &self.tt, b, false, &self.t, b, true, &cd)?
+        } else {
+            block_solve(kind, &self.t, b, true, &self.tt, b, false, &cd)?
+        };
+        let ym = y.to_mat();
+        Ok(u * ym * u.transpose())
+    }
+}
+
+/// Solve the continuous Lyapunov equation `A X + X Aᵀ + Q = 0` (covariance form).
+pub fn lyap(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
+    check_shape("Q", q, a.nrows(), a.nrows())?;
+    check_finite("Q", q)?;
+    let op = LyapunovOperator::new(a, false)?;
+    op.solve((-q.to_owned()).as_ref(), true)
+}
+
+/// Solve `Aᵀ X + X A + Q = 0` (the form met in Riccati refinement).
+pub fn lyap_t(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
+    check_shape("Q", q, a.nrows(), a.nrows())?;
+    check_finite("Q", q)?;
+    let op = LyapunovOperator::new(a, false)?;
+    op.solve((-q.to_owned()).as_ref(), false)
+}
+
+/// Solve the discrete Lyapunov (Stein) equation `A X Aᵀ − X + Q = 0`.
+pub fn dlyap(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
+    check_shape("Q", q, a.nrows(), a.nrows())?;
+    check_finite("Q", q)?;
+    let op = LyapunovOperator::new(a, true)?;
+    op.solve((-q.to_owned()).as_ref(), true)
+}
+
+/// Solve `Aᵀ X A − X + Q = 0`.
+pub fn dlyap_t(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
+    check_shape("Q", q, a.nrows(), a.nrows())?;
+    check_finite("Q", q)?;
+    let op = LyapunovOperator::new(a, true)?;
+    op.solve((-q.to_owned()).as_ref(), false)
+}
+
+/// Solve the Sylvester equation `A X + X B = C` (A n×n, B m×m, C n×m).
+pub fn sylvester(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Result<Mat<f64>, ControlError> {
+    check_square("A", a)?;
+    check_square("B", b)?;
+    check_shape("C", c, a.nrows(), b.nrows())?;
+    check_finite("A", a)?;
+    check_finite("B", b)?;
+    check_finite("C", c)?;
+    let sa = RealSchur::new(a)?;
+    let sb = RealSchur::new(b)?;
+    let ct = sa.u.transpose() * c * &sb.u;
+    let y = block_solve(
+        Kind::Sylvester,
+        &Dense::from_mat(sa.t.as_ref()),
+        &sa.blocks,
+        true,
+        &Dense::from_mat(sb.t.as_ref()),
+        &sb.blocks,
+        true,
+        &Dense::from_mat(ct.as_ref()),
+    )?;
+    Ok(&sa.u * y.to_mat() * sb.u.transpose())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    }
+
+    fn rand_mat(n: usize, m: usize, seed: &mut u64) -> Mat<f64> {
+        Mat::from_fn(n, m, |_, _| lcg(seed))
+    }
+
+    /// tolerance: residual ≤ c·n·ε·(‖A‖‖X‖·2 + ‖Q‖), c = 100 (Bartels–Stewart is backward stable
+    /// up to a modest factor, Higham ASNA §16.2).
+    fn tol(n: usize, scale: f64) -> f64 {
+        100.0 * n as f64 * f64::EPSILON * scale
+    }
+
+    #[test]
+    fn continuous_residuals() {
+        let mut s = 7u64;
+        for &n in &[1usize, 2, 3, 7, 20] {
+            let a = rand_mat(n, n, &mut s) - Mat::<f64>::identity(n, n) * (n as f64);
+            let q = rand_mat(n, n, &mut s);
+            let x = lyap(a.as_ref(), q.as_ref()).unwrap();
+            let res = &a * &x + &x * a.transpose() + &q;
+            let sc = 2.0 * a.norm_l2() * x.norm_l2() + q.norm_l2();
+            assert!(res.norm_l2() <= tol(n, sc), "n={n} res={}", res.norm_l2());
+            let x = lyap_t(a.as_ref(), q.as_ref()).unwrap();
+            let res = a.transpose() * &x + &x * &a + &q;
+            assert!(res.norm_l2() <= tol(n, sc), "n={n} res={}", res.norm_l2());
+        }
+    }
+
+    #[test]
+    fn discrete_residuals() {
+        let mut s = 11u64;
+        for &n in &[1usize, 2, 3, 8, 20] {
+            let a = rand_mat(n, n, &mut s) * (1.0 / (n as f64).sqrt());
+            let q = rand_mat(n, n, &mut s);
+            let x = dlyap(a.as_ref(), q.as_ref()).unwrap();
+            let res = &a * &x * a.transpose() - &x + &q;
+            let sc = (a.norm_l2().powi(2) + 1.0) * x.norm_l2() + q.norm_l2();
+            assert!(res.norm_l2() <= tol(n, sc), "n={n} res={}", res.norm_l2());
+            let x = dlyap_t(a.as_ref(), q.as_ref()).unwrap();
+            let res = a.transpose() * &x * &a - &x + &q;
+            assert!(res.norm_l2() <= tol(n, sc), "n={n} res={}", res.norm_l2());
+        }
+    }
+
+    #[test]
+    fn sylvester_residuals() {
+        let mut s = 3u64;
+        for &(n, m) in &[(1usize, 1usize), (3, 2), (5, 7), (12, 4)] {
+            let a = rand_mat(n, n, &mut s) + Mat::<f64>::identity(n, n) * 3.0;
+            let b = rand_mat(m, m, &mut s) + Mat::<f64>::identity(m, m) * 3.0;
+            let c = rand_mat(n, m, &mut s);
+            let x = sylvester(a.as_ref(), b.as_ref(), c.as_ref()).unwrap();
+            let res = &a * &x + &x * &b - &c;
+            let sc = (a.norm_l2() + b.norm_l2()) * x.norm_l2() + c.norm_l2();
+            assert!(res.norm_l2() <= tol(n.max(m), sc));
+        }
+    }
+
+    #[test]
+    fn singular_lyapunov_is_an_error() {
+        // eigenvalues 1 and −1 sum to zero: A X + X Aᵀ is singular
+        let a = Mat::from_fn(2, 2, |i, j| if i == j { [1.0, -1.0][i] } else { 0.0 });
+        let q = Mat::<f64>::identity(2, 2);
+        assert!(matches!(
+            lyap(a.as_ref(), q.as_ref()),
+            Err(ControlError::SingularEquation { .. })
+        ));
+    }
+}

@@ -1,0 +1,1098 @@
+//! Continuous and discrete algebraic Riccati equations (see the [module docs](super) for the
+//! equations, method, references and FAQ).
+#![allow(non_snake_case)]
+
+use super::error::ControlError;
+use super::lyapunov::LyapunovOperator;
+use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};
+use faer::{c64, Mat, MatRef, Side};
+
+/// Knobs of the Riccati solvers. Every field has a documented default.
+#[derive(Clone, Debug)]
+pub struct RiccatiSettings {
+    /// Maximum Newton iterations of the matrix sign function. Default 100 (with determinant
+    /// scaling it typically needs 8–20).
+    pub max_sign_iterations: usize,
+    /// Maximum Newton(–Kleinman / Hewer) refinement steps. Default 10. Refinement stops earlier when
+    /// the relative residual is ≤ `refinement_target_factor`·n·ε or stops decreasing.
+    pub max_refinement_steps: usize,
+    /// Refinement goal as a multiple c of n·ε (dimensionless). Default 1.
+    pub refinement_target_factor: f64,
+    /// Reject the solution when its relative residual is above this bound (dimensionless).
+    /// Default 1e-8 (about √ε).
+    pub max_relative_residual: f64,
+    /// Check that Q − N R⁻¹ Nᵀ ⪰ 0 (default true). Some published benchmarks (CAREX 11, DAREX 4
+    /// without its cross term) have indefinite Q yet a stabilising solution; they turn this off.
+    pub require_psd_q: bool,
+    /// Estimate the condition number and forward error (default true). Costs about 6
+    /// Lyapunov/Stein solves on the closed-loop Schur form.
+    pub estimate_condition: bool,
+}
+
+impl Default for RiccatiSettings {
+    fn default() -> Self {
+        Self {
+            max_sign_iterations: 100,
+            max_refinement_steps: 10,
+            refinement_target_factor: 1.0,
+            max_relative_residual: 1e-8,
+            require_psd_q: true,
+            estimate_condition: true,
+        }
+    }
+}
+
+/// What the solver can vouch for about its answer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Certificate {
+    /// Relative residual (definition in the [module docs](super)).
+    pub relative_residual: f64,
+    /// ‖Res(X)‖_F, absolute.
+    pub residual_norm: f64,
+    /// Estimated relative condition number of X (see module docs; NaN when not estimated).
+    pub condition_estimate: f64,
+    /// Estimated relative forward error ‖X − X_true‖_F/‖X‖_F (NaN when not estimated).
+    pub forward_error_estimate: f64,
+    /// CARE: min |Re λ| over the closed-loop (= stable Hamiltonian) eigenvalues. DARE: min (1 − |λ|)
+    /// over the closed-loop eigenvalues (distance of the pencil's stable eigenvalues from the unit
+    /// circle).
+    pub imaginary_axis_distance: f64,
+    /// Threshold below which `imaginary_axis_distance` would have been rejected.
+    pub dichotomy_threshold: f64,
+    /// Estimate of ‖Ω⁻¹‖ (1-norm of the closed-loop Lyapunov/Stein operator's inverse, i.e. 1/sep).
+    pub inverse_sep_estimate: f64,
+    /// Newton refinement steps accepted.
+    pub refinement_steps: usize,
+    /// Matrix sign function iterations.
+    pub sign_iterations: usize,
+    /// Scaling factor s (X = s·X̂; the scaled problem has ‖sG‖_F = ‖Q̃/s‖_F).
+    pub scaling: f64,
+    /// Method description.
+    pub method: String,
+}
+
+/// A stabilising Riccati solution with its gain and certificate.
+#[derive(Clone, Debug)]
+pub struct RiccatiSolution {
+    /// The stabilising solution X (symmetric).
+    pub x: Mat<f64>,
+    /// The gain K for u = −K x.
+    pub k: Mat<f64>,
+    /// Eigenvalues of A − BK as (re, im), sorted by (re, im) ascending.
+    pub closed_loop_eigenvalues: Vec<(f64, f64)>,
+    /// Accuracy certificate.
+    pub certificate: Certificate,
+}
+
+const SIGN_FAILED: &str = "the matrix sign iteration did not converge";
+const NEAR_BOUNDARY: &str = "a closed-loop eigenvalue lies within the threshold";
+
+// ---------------------------------------------------------------------------------------------
+// small helpers
+
+fn fro(m: MatRef<'_, f64>) -> f64 {
+    m.norm_l2()
+}
+
+fn sym(m: MatRef<'_, f64>) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| 0.5 * (m[(i, j)] + m[(j, i)]))
+}
+
+fn scaled(m: MatRef<'_, f64>, s: f64) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| s * m[(i, j)])
+}
+
+fn all_finite(m: MatRef<'_, f64>) -> bool {
+    (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
+}
+
+fn check_finite(name: &'static str, a: MatRef<'_, f64>) -> Result<(), ControlError> {
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            if !a[(i, j)].is_finite() {
+                return Err(ControlError::NonFinite {
+                    matrix: name,
+                    row: i,
+                    col: j,
+                    value: a[(i, j)],
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_shape(
+    name: &'static str,
+    a: MatRef<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), ControlError> {
+    if a.nrows() != rows || a.ncols() != cols {
+        return Err(ControlError::DimensionMismatch {
+            matrix: name,
+            expected: (rows, cols),
+            found: (a.nrows(), a.ncols()),
+        });
+    }
+    Ok(())
+}
+
+/// Symmetric part of `m` after checking ‖M − Mᵀ‖_F ≤ 100·n·ε·‖M‖_F.
+fn checked_symmetric(name: &'static str, m: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
+    let n = m.nrows();
+    let asym = fro((m - m.transpose()).as_ref());
+    let tol = 100.0 * n as f64 * f64::EPSILON * fro(m);
+    if asym > tol {
+        return Err(ControlError::NotSymmetric {
+            matrix: name,
+            asymmetry: asym,
+            tolerance: tol,
+        });
+    }
+    Ok(sym(m))
+}
+
+fn min_sym_eigenvalue(m: MatRef<'_, f64>) -> f64 {
+    match m.self_adjoint_eigenvalues(Side::Lower) {
+        Ok(v) => v.first().copied().unwrap_or(f64::NAN),
+        Err(_) => f64::NAN,
+    }
+}
+
+/// Sorted eigenvalues of a real square matrix as (re, im).
+pub(crate) fn sorted_eigenvalues(m: MatRef<'_, f64>) -> Result<Vec<(f64, f64)>, ControlError> {
+    let ev = m
+        .eigenvalues()
+        .map_err(|_| ControlError::NoConvergence {
+            stage: "eigenvalues",
+        })?;
+    let mut v: Vec<(f64, f64)> = ev.iter().map(|z| (z.re, z.im)).collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    Ok(v)
+}
+
+// ---------------------------------------------------------------------------------------------
+// validated, reduced problem
+
+/// Validated problem data (Q, R symmetrised).
+struct Data {
+    a: Mat<f64>,
+    b: Mat<f64>,
+    q: Mat<f64>,
+    r: Mat<f64>,
+    nt: Option<Mat<f64>>, // Nᵀ (m×n)
+}
+
+/// The validated problem after the cross-term reduction Ã = A − B R⁻¹ Nᵀ, Q̃ = Q − N R⁻¹ Nᵀ,
+/// G = B R⁻¹ Bᵀ.
+struct Reduced {
+    n: usize,
+    d: Data,
+    at: Mat<f64>,
+    qt: Mat<f64>,
+    g: Mat<f64>,
+}
+
+fn validate(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    nmat: Option<MatRef<'_, f64>>,
+    s: &RiccatiSettings,
+) -> Result<Reduced, ControlError> {
+    let n = a.nrows();
+    if n == 0 || a.ncols() == 0 {
+        return Err(ControlError::Empty {
+            matrix: "A",
+            rows: a.nrows(),
+            cols: a.ncols(),
+        });
+    }
+    check_shape("A", a, n, n)?;
+    if b.nrows() != n {
+        return Err(ControlError::DimensionMismatch {
+            matrix: "B",
+            expected: (n, b.ncols()),
+            found: (b.nrows(), b.ncols()),
+        });
+    }
+    let m = b.ncols();
+    if m == 0 {
+        return Err(ControlError::Empty {
+            matrix: "B",
+            rows: b.nrows(),
+            cols: 0,
+        });
+    }
+    check_shape("Q", q, n, n)?;
+    check_shape("R", r, m, m)?;
+    if let Some(nm) = nmat {
+        check_shape("N", nm, n, m)?;
+    }
+    check_finite("A", a)?;
+    check_finite("B", b)?;
+    check_finite("Q", q)?;
+    check_finite("R", r)?;
+    if let Some(nm) = nmat {
+        check_finite("N", nm)?;
+    }
+    let q = checked_symmetric("Q", q)?;
+    let r = checked_symmetric("R", r)?;
+    let llt = r.llt(Side::Lower).map_err(|_| ControlError::NotPositiveDefinite {
+        matrix: "R",
+        min_eigenvalue: min_sym_eigenvalue(r.as_ref()),
+    })?;
+    let rinv_bt = llt.solve(b.transpose());
+    let g = sym((b * &rinv_bt).as_ref());
+    let (at, qt, nt) = match nmat {
+        None => (a.to_owned(), q.clone(), None),
+        Some(nm) => {
+            let rinv_nt = llt.solve(nm.transpose());
+            let nrn = sym((nm * &rinv_nt).as_ref());
+            let at = a - b * &rinv_nt;
+            let qt = &q - &nrn;
+            if s.require_psd_q {
+                check_psd(qt.as_ref(), fro(q.as_ref()).max(fro(nrn.as_ref())))?;
+            }
+            (at, qt, Some(nm.transpose().to_owned()))
+        }
+    };
+    if nmat.is_none() && s.require_psd_q {
+        check_psd(qt.as_ref(), fro(q.as_ref()))?;
+    }
+    if !all_finite(g.as_ref()) || !all_finite(at.as_ref()) || !all_finite(qt.as_ref()) {
+        return Err(ControlError::Singular { matrix: "R" });
+    }
+    Ok(Reduced {
+        n,
+        d: Data {
+            a: a.to_owned(),
+            b: b.to_owned(),
+            q,
+            r,
+            nt,
+        },
+        at,
+        qt,
+        g,
+    })
+}
+
+/// λ_min(Q̃) ≥ −n·ε·scale, scale = max(‖Q‖_F, ‖N R⁻¹ Nᵀ‖_F).
+fn check_psd(qt: MatRef<'_, f64>, scale: f64) -> Result<(), ControlError> {
+    let n = qt.nrows();
+    let tol = n as f64 * f64::EPSILON * scale;
+    let lmin = min_sym_eigenvalue(qt);
+    if !(lmin >= -tol) {
+        return Err(ControlError::NotPositiveSemidefinite {
+            min_eigenvalue: lmin,
+            tolerance: tol,
+        });
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// matrix sign function on W = J·H (symmetric for Hamiltonian H)
+
+/// Newton iteration for sign(H) carried out on W = J H (Byers 1987): W ← (W/c + c·J W⁻¹ J)/2,
+/// c = |det W|^{1/2n} (determinant scaling, Byers 1987; Kenney & Laub 1991) until the relative
+/// change is small. Returns sign(H) = −J W and the number of iterations.
+fn sign_of_hamiltonian(
+    mut w: Mat<f64>,
+    max_iter: usize,
+) -> Result<(Mat<f64>, usize), ControlError> {
+    let nn = w.nrows();
+    let h = nn / 2;
+    let mut scaling = true;
+    let mut prev_rel = f64::INFINITY;
+    let tol = 10.0 * nn as f64 * f64::EPSILON;
+    let mut converged = false;
+    let mut iters = 0;
+    for k in 0..max_iter {
+        iters = k + 1;
+        let lu = w.partial_piv_lu();
+        let u = lu.U();
+        let mut logdet = 0.0;
+        for i in 0..nn {
+            let d = u[(i, i)].abs();
+            if d == 0.0 || !d.is_finite() {
+                return Err(ControlError::Singular {
+                    matrix: "J·H in the sign iteration (eigenvalue at 0)",
+                });
+            }
+            logdet += d.ln();
+        }
+        let v = lu.inverse();
+        if !all_finite(v.as_ref()) {
+            return Err(ControlError::Singular {
+                matrix: "J·H in the sign iteration",
+            });
+        }
+        let c = if scaling {
+            (logdet / nn as f64).exp()
+        } else {
+            1.0
+        };
+        // J V J = [−V22, V21; V12, −V11]
+        let mut new = Mat::<f64>::zeros(nn, nn);
+        for j in 0..nn {
+            for i in 0..nn {
+                let jvj = match (i < h, j < h) {
+                    (true, true) => -v[(i + h, j + h)],
+                    (true, false) => v[(i + h, j - h)],
+                    (false, true) => v[(i - h, j + h)],
+                    (false, false) => -v[(i - h, j - h)],
+                };
+                new[(i, j)] = 0.5 * (w[(i, j)] / c + c * jvj);
+            }
+        }
+        let new = sym(new.as_ref());
+        let diff = (&new - &w).norm_l1();
+        let rel = diff / new.norm_l1().max(f64::MIN_POSITIVE);
+        w = new;
+        if !rel.is_finite() {
+            return Err(ControlError::NoConvergence {
+                stage: "matrix sign function",
+            });
+        }
+        if rel < 1e-2 {
+            scaling = false;
+        }
+        if rel <= tol || (rel < 1e-9 && rel > 0.5 * prev_rel) {
+            converged = true;
+            break;
+        }
+        prev_rel = rel;
+    }
+    if !converged && prev_rel > 1e-6 {
+        return Err(ControlError::NoConvergence {
+            stage: "matrix sign function",
+        });
+    }
+    // S = −J W = [−W21, −W22; W11, W12]
+    let s = Mat::from_fn(nn, nn, |i, j| {
+        if i < h {
+            -w[(i + h, j)]
+        } else {
+            w[(i - h, j)]
+        }
+    });
+    Ok((s, iters))
+}
+
+/// Solve [S12; S22 + I] X = −[S11 + I; S21] in the least-squares sense (the stable invariant
+/// subspace of H is ker(sign(H) + I) = range [I; X]).
+fn x_from_sign(s: MatRef<'_, f64>) -> Mat<f64> {
+    let nn = s.nrows();
+    let h = nn / 2;
+    let mcoef = Mat::from_fn(nn, h, |i, j| {
+        s[(i, j + h)] + if i >= h && i - h == j { 1.0 } else { 0.0 }
+    });
+    let rhs = Mat::from_fn(nn, h, |i, j| -(s[(i, j)] + if i == j { 1.0 } else { 0.0 }));
+    let x = mcoef.qr().solve_lstsq(&rhs);
+    sym(x.as_ref())
+}
+
+// ---------------------------------------------------------------------------------------------
+// residuals
+
+struct CareResidual {
+    res: Mat<f64>,
+    rel: f64,
+    denom: f64,
+}
+
+fn care_residual(p: &Reduced, x: MatRef<'_, f64>) -> CareResidual {
+    let xa = x * &p.at;
+    let res = sym((p.at.transpose() * x + &xa - x * &p.g * x + &p.qt).as_ref());
+    let xn = fro(x);
+    let denom = fro(p.qt.as_ref()) + 2.0 * fro(p.at.as_ref()) * xn + fro(p.g.as_ref()) * xn * xn;
+    let rel = fro(res.as_ref()) / denom.max(f64::MIN_POSITIVE);
+    CareResidual { res, rel, denom }
+}
+
+struct DareResidual {
+    res: Mat<f64>,
+    rel: f64,
+    denom: f64,
+    /// closed loop A − BK
+    acl: Mat<f64>,
+    /// gain K = (R + BᵀXB)⁻¹(BᵀXA + Nᵀ)
+    k: Mat<f64>,
+}
+
+fn dare_residual(d: &Data, x: MatRef<'_, f64>) -> Result<DareResidual, ControlError> {
+    let xb = x * &d.b;
+    let xa = x * &d.a;
+    let rbxb = sym((&d.r + d.b.transpose() * &xb).as_ref());
+    let llt = rbxb
+        .llt(Side::Lower)
+        .map_err(|_| ControlError::NotPositiveDefinite {
+            matrix: "R + BᵀXB",
+            min_eigenvalue: min_sym_eigenvalue(rbxb.as_ref()),
+        })?;
+    let mut bxa_n = d.b.transpose() * &xa; // BᵀXA + Nᵀ
+    if let Some(nt) = &d.nt {
+        bxa_n += nt;
+    }
+    let k = llt.solve(&bxa_n);
+    let atxa = d.a.transpose() * &xa;
+    let f = sym((bxa_n.transpose() * &k).as_ref());
+    let res = sym((&atxa - x - &f + &d.q).as_ref());
+    let denom = fro(d.q.as_ref()) + fro(x) + fro(atxa.as_ref()) + fro(f.as_ref());
+    let rel = fro(res.as_ref()) / denom.max(f64::MIN_POSITIVE);
+    let acl = &d.a - &d.b * &k;
+    Ok(DareResidual {
+        res,
+        rel,
+        denom,
+        acl,
+        k,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// diagnosis
+
+/// PBH rank test: for every eigenvalue λ of A outside the open stability region (with a margin
+/// √ε·max(1, ‖A‖_F)), σ_min([A − λI, B]) ≤ √ε·‖[A, B]‖_F means λ is uncontrollable.
+fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Option<ControlError> {
+    let n = a.nrows();
+    let m = b.ncols();
+    let ev = a.eigenvalues().ok()?;
+    let na = fro(a);
+    let nab = (na * na + fro(b).powi(2)).sqrt();
+    let margin = f64::EPSILON.sqrt() * na.max(1.0);
+    let threshold = f64::EPSILON.sqrt() * nab.max(f64::MIN_POSITIVE);
+    let mut worst: Option<(f64, f64, f64)> = None;
+    for z in ev {
+        let unstable = if discrete {
+            (z.re * z.re + z.im * z.im).sqrt() >= 1.0 - margin
+        } else {
+            z.re >= -margin
+        };
+        if !unstable {
+            continue;
+        }
+        let mut mm = Mat::<c64>::zeros(n, n + m);
+        for i in 0..n {
+            for j in 0..n {
+                mm[(i, j)] = c64::new(a[(i, j)], 0.0);
+            }
+            mm[(i, i)] -= c64::new(z.re, z.im);
+            for j in 0..m {
+                mm[(i, n + j)] = c64::new(b[(i, j)], 0.0);
+            }
+        }
+        let sv = match mm.singular_values() {
+            Ok(s) => s,
+            Err(_) => continue,
+        };
+        let smin = sv.last().copied().unwrap_or(0.0);
+        if smin <= threshold && worst.is_none_or(|w| smin < w.2) {
+            worst = Some((z.re, z.im, smin));
+        }
+    }
+    worst.map(|(re, im, sigma_min)| ControlError::NotStabilisable {
+        re,
+        im,
+        sign: if im < 0.0 { "−" } else { "+" },
+        im_abs: im.abs(),
+        sigma_min,
+        threshold,
+        discrete,
+    })
+}
+
+/// Distance of the eigenvalues of `h` from the imaginary axis (continuous) or the unit circle.
+fn boundary_distance(h: MatRef<'_, f64>, discrete: bool) -> f64 {
+    match h.eigenvalues() {
+        Ok(ev) => ev
+            .iter()
+            .map(|z| {
+                if discrete {
+                    ((z.re * z.re + z.im * z.im).sqrt() - 1.0).abs()
+                } else {
+                    z.re.abs()
+                }
+            })
+            .fold(f64::INFINITY, f64::min),
+        Err(_) => f64::NAN,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// condition estimation (Hager 1984 / Higham 1988 1-norm estimator on Ω⁻¹)
+
+/// Estimate ‖Ω⁻¹‖₁ of the n²×n² matrix of Ω(Z) = AcᵀZ + ZAc (or AcᵀZAc − Z) and return it with
+/// the Newton correction norm ‖Ω⁻¹(Res)‖_F.
+fn estimate_inverse_sep(
+    op: &LyapunovOperator,
+    n: usize,
+    res: MatRef<'_, f64>,
+) -> Result<(f64, f64), ControlError> {
+    let corr = fro(op.solve(res, false)?.as_ref());
+    let mut x = Mat::<f64>::from_fn(n, n, |_, _| 1.0 / (n * n) as f64);
+    let mut est = 0.0f64;
+    let mut last_j = usize::MAX;
+    for it in 0..4 {
+        let y = op.solve(x.as_ref(), false)?;
+        let e: f64 = (0..n)
+            .flat_map(|j| (0..n).map(move |i| (i, j)))
+            .map(|(i, j)| y[(i, j)].abs())
+            .sum();
+        if it > 0 && e <= est {
+            est = est.max(e);
+            break;
+        }
+        est = est.max(e);
+        let xi = Mat::<f64>::from_fn(n, n, |i, j| if y[(i, j)] >= 0.0 { 1.0 } else { -1.0 });
+        let z = op.solve(xi.as_ref(), true)?;
+        let (mut bj, mut bv) = (0usize, -1.0f64);
+        let mut ztx = 0.0;
+        for j in 0..n {
+            for i in 0..n {
+                let v = z[(i, j)].abs();
+                ztx += z[(i, j)] * x[(i, j)];
+                if v > bv {
+                    bv = v;
+                    bj = i + j * n;
+                }
+            }
+        }
+        if it > 0 && (bv <= ztx || bj == last_j) {
+            break;
+        }
+        last_j = bj;
+        x = Mat::<f64>::zeros(n, n);
+        x[(bj % n, bj / n)] = 1.0;
+    }
+    Ok((est, corr))
+}
+
+// ---------------------------------------------------------------------------------------------
+// CARE
+
+/// Solve the continuous-time algebraic Riccati equation
+/// AᵀX + XA − (XB + N) R⁻¹ (BᵀX + Nᵀ) + Q = 0 for its stabilising solution; the gain is
+/// K = R⁻¹(BᵀX + Nᵀ) (u = −Kx).
+///
+/// Preconditions: (A, B) stabilisable, R ≻ 0, Q − NR⁻¹Nᵀ ⪰ 0, no uncontrollable or undetectable
+/// mode on the imaginary axis. Errors are described in [`ControlError`].
+pub fn solve_care(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    n: Option<MatRef<'_, f64>>,
+    s: &RiccatiSettings,
+) -> Result<RiccatiSolution, ControlError> {
+    let p = validate(a, b, q, r, n, s)?;
+    care_core(&p, s).map_err(|e| diagnose(&p, e, false))
+}
+
+/// On failure, prefer a PBH diagnosis (a modelling cause) over a numerical symptom.
+fn diagnose(p: &Reduced, e: ControlError, discrete: bool) -> ControlError {
+    match e {
+        ControlError::NotDichotomic { .. }
+        | ControlError::NotStabilising { .. }
+        | ControlError::ResidualTooLarge { .. }
+        | ControlError::Singular { .. }
+        | ControlError::SingularEquation { .. }
+        | ControlError::NoConvergence { .. }
+        | ControlError::NotPositiveDefinite { .. } => {
+            pbh_diagnose(p.at.as_ref(), p.d.b.as_ref(), discrete).unwrap_or(e)
+        }
+        other => other,
+    }
+}
+
+fn scaling_factor(p: &Reduced) -> f64 {
+    let nq = fro(p.qt.as_ref());
+    let ng = fro(p.g.as_ref());
+    if nq > 0.0 && ng > 0.0 && (nq / ng).is_finite() {
+        (nq / ng).sqrt()
+    } else {
+        1.0
+    }
+}
+
+fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, ControlError> {
+    let n = p.n;
+    let sc = scaling_factor(p);
+    let gs = scaled(p.g.as_ref(), sc);
+    let qs = scaled(p.qt.as_ref(), 1.0 / sc);
+    // W = J H = [−Q −Aᵀ; −A G] for H = [A −G; −Q −Aᵀ]
+    let w0 = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => -qs[(i, j)],
+        (true, false) => -p.at[(j - n, i)],
+        (false, true) => -p.at[(i - n, j)],
+        (false, false) => gs[(i - n, j - n)],
+    });
+    let hnorm = fro(w0.as_ref());
+    let threshold = 2.0 * n as f64 * f64::EPSILON * hnorm;
+    let hmat = || {
+        Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+            (true, true) => p.at[(i, j)],
+            (true, false) => -gs[(i, j - n)],
+            (false, true) => -qs[(i - n, j)],
+            (false, false) => -p.at[(j - n, i - n)],
+        })
+    };
+    let (sgn, iters) = match sign_of_hamiltonian(w0, s.max_sign_iterations) {
+        Ok(v) => v,
+        Err(_) => {
+            return Err(ControlError::NotDichotomic {
+                reason: SIGN_FAILED,
+                distance: boundary_distance(hmat().as_ref(), false),
+                threshold,
+                discrete: false,
+            })
+        }
+    };
+    let mut x = scaled(x_from_sign(sgn.as_ref()).as_ref(), sc);
+    if !all_finite(x.as_ref()) {
+        return Err(ControlError::NotDichotomic {
+            reason: SIGN_FAILED,
+            distance: boundary_distance(hmat().as_ref(), false),
+            threshold,
+            discrete: false,
+        });
+    }
+    // Newton–Kleinman refinement in correction form: Acᵀ Δ + Δ Ac = −Res(X)
+    let target = s.refinement_target_factor * n as f64 * f64::EPSILON;
+    let mut cur = care_residual(p, x.as_ref());
+    let mut steps = 0;
+    while steps < s.max_refinement_steps && cur.rel > target {
+        let ac = &p.at - &p.g * &x;
+        let op = match LyapunovOperator::new(ac.as_ref(), false) {
+            Ok(op) => op,
+            Err(_) => break,
+        };
+        let delta = match op.solve((-&cur.res).as_ref(), false) {
+            Ok(d) => d,
+            Err(_) => break,
+        };
+        let xn = sym((&x + &delta).as_ref());
+        if !all_finite(xn.as_ref()) {
+            break;
+        }
+        let nr = care_residual(p, xn.as_ref());
+        if !(nr.rel < cur.rel) {
+            break;
+        }
+        x = xn;
+        cur = nr;
+        steps += 1;
+    }
+    // gain and closed loop
+    let mut bt_x = p.d.b.transpose() * &x;
+    if let Some(nt) = &p.d.nt {
+        bt_x += nt;
+    }
+    let llt = p
+        .d
+        .r
+        .llt(Side::Lower)
+        .map_err(|_| ControlError::NotPositiveDefinite {
+            matrix: "R",
+            min_eigenvalue: min_sym_eigenvalue(p.d.r.as_ref()),
+        })?;
+    let k = llt.solve(&bt_x);
+    let acl = &p.d.a - &p.d.b * &k;
+    let ev = sorted_eigenvalues(acl.as_ref())?;
+    let max_re = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+    let dist = ev.iter().map(|z| z.0.abs()).fold(f64::INFINITY, f64::min);
+    if max_re >= 0.0 {
+        let worst = ev.iter().copied().fold((f64::NEG_INFINITY, 0.0), |w, z| {
+            if z.0 > w.0 {
+                z
+            } else {
+                w
+            }
+        });
+        if worst.0.abs() <= threshold {
+            return Err(ControlError::NotDichotomic {
+                reason: NEAR_BOUNDARY,
+                distance: dist,
+                threshold,
+                discrete: false,
+            });
+        }
+        return Err(ControlError::NotStabilising {
+            re: worst.0,
+            im: worst.1,
+        });
+    }
+    if dist <= threshold {
+        return Err(ControlError::NotDichotomic {
+            reason: NEAR_BOUNDARY,
+            distance: dist,
+            threshold,
+            discrete: false,
+        });
+    }
+    if !(cur.rel <= s.max_relative_residual) {
+        return Err(ControlError::ResidualTooLarge {
+            relative_residual: cur.rel,
+            bound: s.max_relative_residual,
+            steps,
+        });
+    }
+    let (cond, ferr, isep) = if s.estimate_condition {
+        let ac = &p.at - &p.g * &x;
+        let op = LyapunovOperator::new(ac.as_ref(), false)?;
+        condition_from(&op, n, &cur.res, cur.denom, fro(x.as_ref()))?
+    } else {
+        (f64::NAN, f64::NAN, f64::NAN)
+    };
+    Ok(RiccatiSolution {
+        x,
+        k,
+        closed_loop_eigenvalues: ev,
+        certificate: Certificate {
+            relative_residual: cur.rel,
+            residual_norm: fro(cur.res.as_ref()),
+            condition_estimate: cond,
+            forward_error_estimate: ferr,
+            imaginary_axis_distance: dist,
+            dichotomy_threshold: threshold,
+            inverse_sep_estimate: isep,
+            refinement_steps: steps,
+            sign_iterations: iters,
+            scaling: sc,
+            method: "CARE: Hamiltonian matrix sign function (Newton on J·H, determinant scaling; \
+                     Byers 1987, Kenney & Laub 1995) + Newton–Kleinman refinement (Kleinman 1968), \
+                     Bartels–Stewart Lyapunov solves"
+                .to_string(),
+        },
+    })
+}
+
+/// κ ≈ ‖Ω⁻¹‖·denom/‖X‖_F, ferr ≈ (‖Ω⁻¹(Res)‖_F + ‖Ω⁻¹‖·γ)/‖X‖_F with the rounding bound
+/// γ = (n + 4)·ε·denom on the computed residual.
+fn condition_from(
+    op: &LyapunovOperator,
+    n: usize,
+    res: &Mat<f64>,
+    denom: f64,
+    xnorm: f64,
+) -> Result<(f64, f64, f64), ControlError> {
+    let (isep, corr) = estimate_inverse_sep(op, n, res.as_ref())?;
+    let xn = xnorm.max(f64::MIN_POSITIVE);
+    let cond = isep * denom / xn;
+    let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
+    let ferr = (corr + isep * gamma) / xn;
+    Ok((cond, ferr, isep))
+}
+
+// ---------------------------------------------------------------------------------------------
+// DARE
+
+/// Solve the discrete-time algebraic Riccati equation
+/// AᵀXA − X − (AᵀXB + N)(R + BᵀXB)⁻¹(BᵀXA + Nᵀ) + Q = 0 for its stabilising solution; the gain is
+/// K = (R + BᵀXB)⁻¹(BᵀXA + Nᵀ) (u = −Kx).
+///
+/// Preconditions: (A, B) stabilisable (in the discrete sense), R ≻ 0, Q − NR⁻¹Nᵀ ⪰ 0, no
+/// uncontrollable or undetectable mode on the unit circle. A may be singular.
+pub fn solve_dare(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    n: Option<MatRef<'_, f64>>,
+    s: &RiccatiSettings,
+) -> Result<RiccatiSolution, ControlError> {
+    match validate(a, b, q, r, n, s) {
+        Ok(p) => dare_core(&p, s, None).map_err(|e| diagnose(&p, e, true)),
+        Err(ControlError::NotPositiveDefinite {
+            matrix: "R",
+            min_eigenvalue,
+        }) => dare_singular_r(a, b, q, r, n, s, min_eigenvalue),
+        Err(e) => Err(e),
+    }
+}
+
+/// DARE with a singular positive semidefinite R. With X = X₀ + Y, X₀ = αI, the DARE for X is the
+/// DARE for Y with R' = R + BᵀX₀B, N' = N + AᵀX₀B, Q' = Q + AᵀX₀A − X₀ (an identity, term by
+/// term), and R' ≻ 0 when B has full rank on ker R. α = max(1, ‖Q‖_F, ‖R‖_F)/max(‖B‖_F², tiny)
+/// puts X₀ on the scale of the data. The precondition checked is [[Q, N], [Nᵀ, R]] ⪰ 0.
+#[allow(clippy::too_many_arguments)]
+fn dare_singular_r(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    nmat: Option<MatRef<'_, f64>>,
+    s: &RiccatiSettings,
+    min_eigenvalue: f64,
+) -> Result<RiccatiSolution, ControlError> {
+    let n = a.nrows();
+    let m = b.ncols();
+    let not_pd = ControlError::NotPositiveDefinite {
+        matrix: "R",
+        min_eigenvalue,
+    };
+    let rn = fro(r);
+    let tol = m as f64 * f64::EPSILON * rn;
+    if !(min_eigenvalue >= -tol) {
+        return Err(not_pd);
+    }
+    let qs = sym(q);
+    let rs = sym(r);
+    if s.require_psd_q {
+        let big = Mat::from_fn(n + m, n + m, |i, j| match (i < n, j < n) {
+            (true, true) => qs[(i, j)],
+            (true, false) => nmat.map_or(0.0, |nm| nm[(i, j - n)]),
+            (false, true) => nmat.map_or(0.0, |nm| nm[(j, i - n)]),
+            (false, false) => rs[(i - n, j - n)],
+        });
+        check_psd(big.as_ref(), fro(big.as_ref()))?;
+    }
+    let alpha = 1f64.max(fro(q)).max(rn) / fro(b).powi(2).max(f64::MIN_POSITIVE);
+    let btb = b.transpose() * b;
+    let r2 = Mat::from_fn(m, m, |i, j| rs[(i, j)] + alpha * btb[(i, j)]);
+    let atb = a.transpose() * b;
+    let n2 = Mat::from_fn(n, m, |i, j| {
+        nmat.map_or(0.0, |nm| nm[(i, j)]) + alpha * atb[(i, j)]
+    });
+    let ata = a.transpose() * a;
+    let q2 = Mat::from_fn(n, n, |i, j| {
+        qs[(i, j)] + alpha * ata[(i, j)] - if i == j { alpha } else { 0.0 }
+    });
+    let s2 = RiccatiSettings {
+        require_psd_q: false,
+        ..s.clone()
+    };
+    let p = match validate(a, b, q2.as_ref(), r2.as_ref(), Some(n2.as_ref()), &s2) {
+        Ok(p) => p,
+        Err(ControlError::NotPositiveDefinite { .. }) => return Err(not_pd),
+        Err(e) => return Err(e),
+    };
+    let orig = Data {
+        a: a.to_owned(),
+        b: b.to_owned(),
+        q: qs,
+        r: rs,
+        nt: nmat.map(|nm| nm.transpose().to_owned()),
+    };
+    dare_core(&p, s, Some((&orig, alpha))).map_err(|e| diagnose(&p, e, true))
+}
+
+fn dare_core(
+    p: &Reduced,
+    s: &RiccatiSettings,
+    shift: Option<(&Data, f64)>,
+) -> Result<RiccatiSolution, ControlError> {
+    let n = p.n;
+    let sc = scaling_factor(p);
+    let gs = scaled(p.g.as_ref(), sc);
+    let qs = scaled(p.qt.as_ref(), 1.0 / sc);
+    // symplectic pencil L − λM, L = [Ã 0; −Q I], M = [I G; 0 Ãᵀ]; Cayley: Hc = (L+M)⁻¹(L−M)
+    let at = &p.at;
+    let lpm = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => at[(i, j)] + if i == j { 1.0 } else { 0.0 },
+        (true, false) => gs[(i, j - n)],
+        (false, true) => -qs[(i - n, j)],
+        (false, false) => at[(j - n, i - n)] + if i == j { 1.0 } else { 0.0 },
+    });
+    let lmm = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => at[(i, j)] - if i == j { 1.0 } else { 0.0 },
+        (true, false) => -gs[(i, j - n)],
+        (false, true) => -qs[(i - n, j)],
+        (false, false) => -at[(j - n, i - n)] + if i == j { 1.0 } else { 0.0 },
+    });
+    let pnorm = (fro(lpm.as_ref()).powi(2) + fro(lmm.as_ref()).powi(2)).sqrt();
+    let threshold = 2.0 * n as f64 * f64::EPSILON * pnorm;
+    let lu = lpm.partial_piv_lu();
+    let hc = lu.solve(&lmm);
+    let not_dich = |threshold: f64| {
+        // eigenvalues of the pencil: use the Cayley matrix when finite (μ → λ = (1+μ)/(1−μ))
+        let distance = match hc.eigenvalues() {
+            Ok(ev) => ev
+                .iter()
+                .map(|z| {
+                    // |λ| = |1+μ|/|1−μ|
+                    let num = ((1.0 + z.re).powi(2) + z.im * z.im).sqrt();
+                    let den = ((1.0 - z.re).powi(2) + z.im * z.im).sqrt();
+                    (num / den - 1.0).abs()
+                })
+                .fold(f64::INFINITY, f64::min),
+            Err(_) => f64::NAN,
+        };
+        ControlError::NotDichotomic {
+            reason: SIGN_FAILED,
+            distance,
+            threshold,
+            discrete: true,
+        }
+    };
+    if !all_finite(hc.as_ref()) {
+        return Err(ControlError::NotDichotomic {
+            reason: "L + M is singular (eigenvalue −1 of the pencil)",
+            distance: 0.0,
+            threshold,
+            discrete: true,
+        });
+    }
+    // W = J Hc = [H21 H22; −H11 −H12]
+    let w0 = sym(Mat::from_fn(2 * n, 2 * n, |i, j| {
+        if i < n {
+            hc[(i + n, j)]
+        } else {
+            -hc[(i - n, j)]
+        }
+    })
+    .as_ref());
+    let (sgn, iters) = match sign_of_hamiltonian(w0, s.max_sign_iterations) {
+        Ok(v) => v,
+        Err(_) => return Err(not_dich(threshold)),
+    };
+    let mut x = scaled(x_from_sign(sgn.as_ref()).as_ref(), sc);
+    if !all_finite(x.as_ref()) {
+        return Err(not_dich(threshold));
+    }
+    // Hewer/Newton refinement: Acᵀ Δ Ac − Δ = −Res(X)
+    let target = s.refinement_target_factor * n as f64 * f64::EPSILON;
+    let mut cur = dare_residual(&p.d, x.as_ref())?;
+    let mut steps = 0;
+    while steps < s.max_refinement_steps && cur.rel > target {
+        let op = match LyapunovOperator::new(cur.acl.as_ref(), true) {
+            Ok(op) => op,
+            Err(_) => break,
+        };
+        let delta = match op.solve((-&cur.res).as_ref(), false) {
+            Ok(d) => d,
+            Err(_) => break,
+        };
+        let xn = sym((&x + &delta).as_ref());
+        if !all_finite(xn.as_ref()) {
+            break;
+        }
+        let nr = match dare_residual(&p.d, xn.as_ref()) {
+            Ok(r) => r,
+            Err(_) => break,
+        };
+        if !(nr.rel < cur.rel) {
+            break;
+        }
+        x = xn;
+        cur = nr;
+        steps += 1;
+    }
+    // undo the shift of a singular R (X = X₀ + Y), then gain, closed loop and certificate on the
+    // caller's data
+    let (x, cur) = match shift {
+        None => (x, cur),
+        Some((orig, alpha)) => {
+            let x = Mat::from_fn(n, n, |i, j| x[(i, j)] + if i == j { alpha } else { 0.0 });
+            let cur = dare_residual(orig, x.as_ref())?;
+            (x, cur)
+        }
+    };
+    let k = cur.k.clone();
+    let acl = cur.acl.clone();
+    let ev = sorted_eigenvalues(acl.as_ref())?;
+    let modulus = |z: &(f64, f64)| (z.0 * z.0 + z.1 * z.1).sqrt();
+    let max_mod = ev.iter().map(modulus).fold(0.0, f64::max);
+    let dist = ev.iter().map(|z| 1.0 - modulus(z)).fold(f64::INFINITY, f64::min);
+    if max_mod >= 1.0 {
+        let worst = ev
+            .iter()
+            .copied()
+            .fold((0.0, 0.0), |w, z| if modulus(&z) > modulus(&w) { z } else { w });
+        if (max_mod - 1.0).abs() <= threshold {
+            return Err(ControlError::NotDichotomic {
+                reason: NEAR_BOUNDARY,
+                distance: (max_mod - 1.0).abs(),
+                threshold,
+                discrete: true,
+            });
+        }
+        return Err(ControlError::NotStabilising {
+            re: worst.0,
+            im: worst.1,
+        });
+    }
+    if dist <= threshold {
+        return Err(ControlError::NotDichotomic {
+            reason: NEAR_BOUNDARY,
+            distance: dist,
+            threshold,
+            discrete: true,
+        });
+    }
+    if !(cur.rel <= s.max_relative_residual) {
+        return Err(ControlError::ResidualTooLarge {
+            relative_residual: cur.rel,
+            bound: s.max_relative_residual,
+            steps,
+        });
+    }
+    let (cond, ferr, isep) = if s.estimate_condition {
+        let op = LyapunovOperator::new(acl.as_ref(), true)?;
+        condition_from(&op, n, &cur.res, cur.denom, fro(x.as_ref()))?
+    } else {
+        (f64::NAN, f64::NAN, f64::NAN)
+    };
+    Ok(RiccatiSolution {
+        x,
+        k,
+        closed_loop_eigenvalues: ev,
+        certificate: Certificate {
+            relative_residual: cur.rel,
+            residual_norm: fro(cur.res.as_ref()),
+            condition_estimate: cond,
+            forward_error_estimate: ferr,
+            imaginary_axis_distance: dist,
+            dichotomy_threshold: threshold,
+            inverse_sep_estimate: isep,
+            refinement_steps: steps,
+            sign_iterations: iters,
+            scaling: sc,
+            method: "DARE: Cayley transform of the symplectic pencil, matrix sign function \
+                     (Newton on J·Hc, determinant scaling; Gardiner & Laub 1986) + Newton/Hewer \
+                     refinement (Hewer 1971), Bartels–Stewart Stein solves"
+                .to_string(),
+        },
+    })
+}
+
+/// Relative residual of a candidate CARE solution X (definition in the module docs).
+pub fn care_relative_residual(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    n: Option<MatRef<'_, f64>>,
+    x: MatRef<'_, f64>,
+) -> Result<f64, ControlError> {
+    let s = RiccatiSettings {
+        require_psd_q: false,
+        ..Default::default()
+    };
+    let p = validate(a, b, q, r, n, &s)?;
+    check_shape("X", x, p.n, p.n)?;
+    Ok(care_residual(&p, x).rel)
+}
+
+/// Relative residual of a candidate DARE solution X (definition in the module docs).
+pub fn dare_relative_residual(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    n: Option<MatRef<'_, f64>>,
+    x: MatRef<'_, f64>,
+) -> Result<f64, ControlError> {
+    let s = RiccatiSettings {
+        require_psd_q: false,
+        ..Default::default()
+    };
+    let p = validate(a, b, q, r, n, &s)?;
+    check_shape("X", x, p.n, p.n)?;
+    Ok(dare_residual(&p.d, x)?.rel)
+}
