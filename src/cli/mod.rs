@@ -5,6 +5,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod care;
 pub mod model;
 
 /// skyhook — design optimal active-suspension controllers for railway vehicles and prove them.
@@ -21,11 +22,17 @@ pub struct Cli {
 pub enum Command {
     /// Assemble a vehicle's linear state-space model; print its signals and passive modes.
     Model(model::Args),
+    /// Solve a continuous-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
+    Care(care::CareArgs),
+    /// Solve a discrete-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
+    Dare(care::CareArgs),
 }
 
 /// Run one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Model(a) => model::run(a),
+        Command::Care(a) => care::run_care(a),
+        Command::Dare(a) => care::run_dare(a),
     }
 }

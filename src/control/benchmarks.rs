@@ -217,6 +217,13 @@ pub fn carex(k: usize) -> Option<Problem> {
         }
         7 => {
             // BB01AD example 2.1 with ε = 1e-6: A = diag(1, −2), B = [ε; 0], Q = ones, R = 1.
+            // Analytic solution (solve the three scalar equations of ÃᵀX + XÃ − XGX + Q = 0 with
+            // G = diag(ε², 0), taking the stabilising root): x₁ = (1 + √(1 + ε²))/ε²,
+            // x₂ = 1/(1 + ε²x₁), x₃ = (1 − ε²x₂²)/4.
+            let e2 = 1e-12f64;
+            let x1 = (1.0 + (1.0 + e2).sqrt()) / e2;
+            let x2 = 1.0 / (1.0 + e2 * x1);
+            let x3 = (1.0 - e2 * x2 * x2) / 4.0;
             prob(
                 id,
                 "ill-conditioned 2×2, ε = 1e-6 (BB01AD 2.1)",
@@ -224,7 +231,7 @@ pub fn carex(k: usize) -> Option<Problem> {
                 m(2, 1, &[1e-6, 0.]),
                 m(2, 2, &[1., 1., 1., 1.]),
                 scal(1.),
-                None,
+                Some(m(2, 2, &[x1, x2, x2, x3])),
                 d,
             )
         }

@@ -1,0 +1,166 @@
+//! CARE/DARE: closed forms with condition-derived forward-error tolerances, and properties on
+//! seeded random stabilisable systems.
+#![allow(non_snake_case)]
+mod control_common;
+use control_common::*;
+use faer::Mat;
+use skyhook::control::benchmarks::{random_care, random_dare};
+use skyhook::control::{solve_care, solve_dare, RiccatiSettings};
+
+fn settings() -> RiccatiSettings {
+    RiccatiSettings::default()
+}
+
+#[test]
+fn scalar_care_closed_form() {
+    // a x + x a − x² b²/r + q = 0 → x = (a + √(a² + b²q/r)) r/b²
+    for &(a, b, q, r) in &[
+        (1.0, 1.0, 1.0, 1.0),
+        (-2.0, 0.5, 3.0, 0.1),
+        (5.0, 2.0, 1e-3, 10.0),
+        (0.0, 1.0, 4.0, 1.0),
+        (-1e3, 1.0, 1.0, 1.0),
+    ] {
+        let sol = solve_care(s(a).as_ref(), s(b).as_ref(), s(q).as_ref(), s(r).as_ref(), None, &settings())
+            .unwrap();
+        let g = b * b / r;
+        let d: f64 = (a * a + g * q).sqrt();
+        // the same root without cancellation for a < 0: (a + d)/g = q/(d − a)
+        let x_exact = if a >= 0.0 { (a + d) / g } else { q / (d - a) };
+        // Byers' condition number of the scalar CARE, Ω(z) = 2(a − g x) z:
+        let kappa = (q.abs() + 2.0 * a.abs() * x_exact + g * x_exact * x_exact)
+            / (x_exact * 2.0 * (a - g * x_exact).abs());
+        // forward error ≤ κ·(backward error); backward error ≤ c·n·ε
+        let tol = kappa * res_bound(1);
+        let err = (sol.x[(0, 0)] - x_exact).abs() / x_exact;
+        assert!(err <= tol, "a={a}: rel err {err:e} > tol {tol:e}");
+        let k_exact = b * x_exact / r;
+        assert!((sol.k[(0, 0)] - k_exact).abs() <= tol * k_exact.abs() + f64::EPSILON);
+        // the solver's own forward error estimate must cover the true error
+        assert!(err <= 10.0 * sol.certificate.forward_error_estimate + tol);
+    }
+}
+
+#[test]
+fn scalar_dare_closed_form() {
+    // b²x² − (a²r − r + qb²)x − qr = 0, positive root
+    for &(a, b, q, r) in &[(1.0, 1.0, 1.0, 1.0), (2.0, 0.5, 3.0, 0.1), (0.3, 2.0, 1.0, 5.0), (0.0, 1.0, 2.0, 1.0)] {
+        let sol = solve_dare(s(a).as_ref(), s(b).as_ref(), s(q).as_ref(), s(r).as_ref(), None, &settings())
+            .unwrap();
+        let p = a * a * r - r + q * b * b;
+        let x_exact = (p + (p * p + 4.0 * b * b * q * r).sqrt()) / (2.0 * b * b);
+        let kappa = sol.certificate.condition_estimate.max(1.0);
+        let tol = kappa * res_bound(1);
+        let err = (sol.x[(0, 0)] - x_exact).abs() / x_exact;
+        assert!(err <= tol, "a={a}: rel err {err:e} > tol {tol:e}");
+        let k_exact = b * x_exact * a / (r + b * b * x_exact);
+        assert!((sol.k[(0, 0)] - k_exact).abs() <= tol * k_exact.abs().max(1.0));
+        let (re, im) = sol.closed_loop_eigenvalues[0];
+        assert!((re * re + im * im).sqrt() < 1.0);
+    }
+}
+
+#[test]
+fn double_integrator_closed_form() {
+    // X = [[x₂x₃/r, x₂], [x₂, x₃]], x₂ = √(q₁r), x₃ = √(r(q₂ + 2x₂))
+    for &(q1, q2, r) in &[(1.0, 2.0, 1.0), (100.0, 1.0, 0.01), (1e-4, 1e-2, 1e2)] {
+        let a = mat(&[&[0.0, 1.0], &[0.0, 0.0]]);
+        let b = mat(&[&[0.0], &[1.0]]);
+        let q = mat(&[&[q1, 0.0], &[0.0, q2]]);
+        let sol = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), s(r).as_ref(), None, &settings()).unwrap();
+        let x2: f64 = (q1 * r).sqrt();
+        let x3 = (r * (q2 + 2.0 * x2)).sqrt();
+        let xe = mat(&[&[x2 * x3 / r, x2], &[x2, x3]]);
+        let err = (&sol.x - &xe).norm_l2() / xe.norm_l2();
+        let tol = sol.certificate.condition_estimate * res_bound(2);
+        assert!(err <= tol, "q1={q1}: rel err {err:e} > κ·c·n·ε = {tol:e}");
+    }
+}
+
+#[test]
+fn cross_term_matches_completed_square() {
+    // With N, the solution equals that of (A − BR⁻¹Nᵀ, Q − NR⁻¹Nᵀ) without N.
+    let p = random_care(6, 2, 42);
+    let nm = Mat::from_fn(6, 2, |i, j| 0.05 * ((i + 2 * j) as f64).sin());
+    let with_n = solve_care(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), Some(nm.as_ref()), &settings()).unwrap();
+    let rinv = p.r.partial_piv_lu();
+    use faer::linalg::solvers::Solve;
+    let rnt = rinv.solve(nm.transpose());
+    let at = &p.a - &p.b * &rnt;
+    let qt = &p.q - &nm * &rnt;
+    let qt = Mat::from_fn(6, 6, |i, j| 0.5 * (qt[(i, j)] + qt[(j, i)]));
+    let without = solve_care(at.as_ref(), p.b.as_ref(), qt.as_ref(), p.r.as_ref(), None, &settings()).unwrap();
+    let err = (&with_n.x - &without.x).norm_l2() / with_n.x.norm_l2();
+    let tol = 2.0 * with_n.certificate.condition_estimate * res_bound(6);
+    assert!(err <= tol, "err {err:e} tol {tol:e}");
+    // and the gain includes Nᵀ: K = R⁻¹(BᵀX + Nᵀ)
+    let k = rinv.solve(p.b.transpose() * &with_n.x + nm.transpose());
+    assert!((&k - &with_n.k).norm_l2() <= 1e3 * f64::EPSILON * k.norm_l2().max(1.0));
+}
+
+fn check_properties(discrete: bool, n: usize, m: usize, seed: u64) {
+    let p = if discrete { random_dare(n, m, seed) } else { random_care(n, m, seed) };
+    let solve = if discrete { solve_dare } else { solve_care };
+    let sol = solve(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, &settings())
+        .unwrap_or_else(|e| panic!("{}: {e}", p.id));
+    let x = &sol.x;
+    let xn = x.norm_l2();
+    // symmetric
+    let asym = (x - x.transpose()).norm_l2();
+    assert!(asym <= res_bound(n) * xn, "{}: asymmetry {asym:e}", p.id);
+    // X ⪰ 0 (Q ≻ 0 here, so in fact X ≻ 0): λ_min ≥ −c·n·ε·‖X‖
+    let lmin = min_eig(x);
+    assert!(lmin >= -res_bound(n) * xn, "{}: λ_min(X) = {lmin:e}", p.id);
+    // relative residual, recomputed here from the definition
+    let rel = if discrete {
+        skyhook::control::dare_relative_residual(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, x.as_ref())
+    } else {
+        skyhook::control::care_relative_residual(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, x.as_ref())
+    }
+    .unwrap();
+    assert!(rel <= res_bound(n), "{}: relative residual {rel:e} > {:e}", p.id, res_bound(n));
+    assert!((rel - sol.certificate.relative_residual).abs() <= res_bound(n));
+    // closed loop stable, and the reported eigenvalues are eig(A − BK)
+    let acl = &p.a - &p.b * &sol.k;
+    let ev = eig_sorted(&acl);
+    for &(re, im) in &ev {
+        if discrete {
+            assert!((re * re + im * im).sqrt() < 1.0, "{}: |λ| ≥ 1", p.id);
+        } else {
+            assert!(re < 0.0, "{}: Re λ ≥ 0", p.id);
+        }
+    }
+    assert_eq!(ev.len(), sol.closed_loop_eigenvalues.len());
+    let scale = acl.norm_l2().max(1.0);
+    for (a, b) in ev.iter().zip(&sol.closed_loop_eigenvalues) {
+        let d = ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
+        // same matrix, same algorithm: agreement to rounding of the eigenvalue computation
+        assert!(d <= 1e3 * n as f64 * f64::EPSILON * scale, "{}: eigenvalue {a:?} vs {b:?}", p.id);
+    }
+}
+
+#[test]
+fn random_care_properties_small() {
+    for n in 1..=12 {
+        for seed in 0..4 {
+            check_properties(false, n, 1 + (n + seed as usize) % 3.min(n), seed);
+        }
+    }
+}
+
+#[test]
+fn random_dare_properties_small() {
+    for n in 1..=12 {
+        for seed in 0..4 {
+            check_properties(true, n, 1 + (n + seed as usize) % 3.min(n), seed);
+        }
+    }
+}
+
+#[test]
+fn random_properties_large() {
+    for &n in &[30usize, 80, 200] {
+        check_properties(false, n, n / 6, 7);
+        check_properties(true, n, n / 6, 7);
+    }
+}
