@@ -35,6 +35,9 @@ pub struct Problem {
     pub x_exact: Option<Mat<f64>>,
     /// Digits of the absolute residual SciPy's test suite requires (max |Res_ij| < 1.5·10^-d);
     /// `None` where SciPy marks the case as a known failure.
+    ///
+    /// Where SciPy's data differ from BB01AD's defaults (CAREX 8, 9, 12 use other ε), SciPy's are
+    /// used so that the digits compare one to one; the description says so.
     pub scipy_digits: Option<u32>,
     /// Whether Q is positive semidefinite as published (a few examples have indefinite Q).
     pub q_psd: bool,
@@ -129,12 +132,16 @@ pub fn carex(k: usize) -> Option<Problem> {
         ),
         2 => prob(
             id,
-            "unstable 2×2 (Laub 1979, ex. 2)",
+            "BB01AD 1.2: Laub 1979 ex. 2, uncontrollable-unobservable data",
             m(2, 2, &[4., 3., -4.5, -3.5]),
             m(2, 1, &[1., -1.]),
             m(2, 2, &[9., 6., 6., 4.]),
             scal(1.),
-            None,
+            // X = (1 + √2)·[[9, 6], [6, 4]]
+            Some({
+                let t = 1.0 + 2f64.sqrt();
+                m(2, 2, &[9. * t, 6. * t, 6. * t, 4. * t])
+            }),
             d,
         ),
         3 => prob(
@@ -247,12 +254,17 @@ pub fn carex(k: usize) -> Option<Problem> {
         ),
         9 => prob(
             id,
-            "BB01AD 2.3, ε = 1e6",
+            "BB01AD 2.3 (Kenney, Laub & Wette 1989), ε = 1e6 as in SciPy (default 1e7)",
             m(2, 2, &[0., 1e6, 0., 0.]),
             m(2, 1, &[0., 1.]),
             eye(2),
             scal(1.),
-            None,
+            // X = [[t/ε, 1], [1, t]], t = √(1 + 2ε)
+            Some({
+                let e = 1e6f64;
+                let t = (1.0 + 2.0 * e).sqrt();
+                m(2, 2, &[t / e, 1., 1., t])
+            }),
             d,
         ),
         10 => prob(
@@ -283,14 +295,25 @@ pub fn carex(k: usize) -> Option<Problem> {
             });
             let qd = &v * diag(&[1e-6, 1., 1e6]) * &v;
             let q = Mat::from_fn(3, 3, |i, j| qd[(i, j)] / 9.0);
+            // X = V diag(ε² + √(ε⁴ + 1), 2ε² + √(4ε⁴ + ε), 3ε² + ε√(9ε² + 1)) V with
+            // V = I − (2/3)·ones (the eigenbasis of A), from the three decoupled scalar CAREs
+            let e = 1e6f64;
+            let vv = Mat::from_fn(3, 3, |i, j| if i == j { 1.0 / 3.0 } else { -2.0 / 3.0 });
+            let e2 = e * e;
+            let xd = diag(&[
+                e2 + (e2 * e2 + 1.0).sqrt(),
+                2.0 * e2 + (4.0 * e2 * e2 + e).sqrt(),
+                3.0 * e2 + e * (9.0 * e2 + 1.0).sqrt(),
+            ]);
+            let x = &vv * xd * &vv;
             prob(
                 id,
-                "BB01AD 2.6, ε = 1e6 (badly scaled)",
+                "BB01AD 2.6 (Petkov et al. 1987), ε = 1e6 as in SciPy (default 1e7): badly scaled",
                 a,
                 eye(3),
                 q,
                 Mat::from_fn(3, 3, |i, j| if i == j { 1e6 } else { 0.0 }),
-                None,
+                Some(x),
                 d,
             )
         }
@@ -339,14 +362,32 @@ pub fn carex(k: usize) -> Option<Problem> {
                     0.0
                 }
             });
+            // circulant solution: X_ij = x_{(i−j) mod n}, x_k = (1/n) Σ_l d_l cos(θ l k),
+            // d_l = −2 + 2c_l + √(5 + 4c_l(c_l − 2)), c_l = cos(θ l), θ = 2π/n
+            let th = 2.0 * std::f64::consts::PI / n as f64;
+            let dl: Vec<f64> = (0..n)
+                .map(|l| {
+                    let c = (th * l as f64).cos();
+                    -2.0 + 2.0 * c + (5.0 + 4.0 * c * (c - 2.0)).sqrt()
+                })
+                .collect();
+            let xk: Vec<f64> = (0..n)
+                .map(|k| {
+                    (0..n)
+                        .map(|l| dl[l] * (th * (l * k) as f64).cos())
+                        .sum::<f64>()
+                        / n as f64
+                })
+                .collect();
+            let x = Mat::from_fn(n, n, |i, j| xk[(i + n - j) % n]);
             prob(
                 id,
-                "BB01AD 4.2-type, n = 64 (periodic second difference)",
+                "BB01AD 3.2: Laub 1979 ex. 5, circulant, n = 64",
                 a,
                 eye(n),
                 eye(n),
                 eye(n),
-                None,
+                Some(x),
                 d,
             )
         }
@@ -358,7 +399,7 @@ pub fn carex(k: usize) -> Option<Problem> {
             let q = Mat::from_fn(n, n, |i, j| if i == 0 && j == 0 { 1.0 } else { 0.0 });
             prob(
                 id,
-                "BB01AD 4.3-type, n = 21 integrator chain (very ill-conditioned)",
+                "BB01AD 4.1: Laub 1979 ex. 6, n = 21 integrator chain, q = r = 1 (ill-conditioned)",
                 a,
                 b,
                 q,
@@ -366,6 +407,110 @@ pub fn carex(k: usize) -> Option<Problem> {
                 None,
                 d,
             )
+        }
+        15 => {
+            // BB01AD 3.1: string of l = 20 high-speed vehicles (Laub 1979 ex. 4), n = 2l − 1
+            let l = 20;
+            let n = 2 * l - 1;
+            let mut a = Mat::<f64>::zeros(n, n);
+            let mut b = Mat::<f64>::zeros(n, l);
+            let mut c = Mat::<f64>::zeros(l - 1, n);
+            for i in 0..n {
+                if i % 2 == 0 {
+                    a[(i, i)] = -1.0;
+                    b[(i, i / 2)] = 1.0;
+                } else {
+                    a[(i, i - 1)] = 1.0;
+                    a[(i, i + 1)] = -1.0;
+                    c[(i / 2, i)] = 1.0;
+                }
+            }
+            let q0 = c.transpose() * &c;
+            let q = Mat::from_fn(n, n, |i, j| 10.0 * q0[(i, j)]);
+            prob(id, "BB01AD 3.1: Laub 1979 ex. 4, string of 20 vehicles, n = 39", a, b, q, eye(l), None, d)
+        }
+        18 => {
+            // BB01AD 4.2: 1-D heat flow (Rosen & Wang 1992), n = 100, a = 0.01, b = c = 1,
+            // β = γ = [0.2, 0.3]; Galerkin with hat functions: A = M⁻¹K, B = M⁻¹b̂, Q = ĉᵀĉ, R = 1
+            let n = 100;
+            let h1 = (n + 1) as f64;
+            let (alpha, bb, cc) = (0.01, 1.0, 1.0);
+            let (beta, gamma) = ((0.2, 0.3), (0.2, 0.3));
+            let t = -alpha * h1;
+            let k = Mat::from_fn(n, n, |i, j| {
+                if i == j {
+                    2.0 * t
+                } else if i.abs_diff(j) == 1 {
+                    -t
+                } else {
+                    0.0
+                }
+            });
+            let mm = Mat::from_fn(n, n, |i, j| {
+                if i == j {
+                    4.0 / (6.0 * h1)
+                } else if i.abs_diff(j) == 1 {
+                    1.0 / (6.0 * h1)
+                } else {
+                    0.0
+                }
+            });
+            // ∫ over [lo, hi] of the i-th hat function φ_i(x) = 1 − |(n+1)x − i| (i 1-based)
+            let hat_integral = |i: usize, lo: f64, hi: f64| -> f64 {
+                let fi = i as f64;
+                let x1 = lo.max((fi - 1.0) / h1);
+                let x2 = hi.min((fi + 1.0) / h1);
+                if x1 >= x2 {
+                    return 0.0;
+                }
+                let mid = fi / h1;
+                let mut v = 0.0;
+                // rising part on [x1, min(x2, mid)]: φ = (n+1)x − i + 1
+                let r = x2.min(mid);
+                if x1 < r {
+                    v += h1 * (r * r - x1 * x1) / 2.0 + (1.0 - fi) * (r - x1);
+                }
+                // falling part on [max(x1, mid), x2]: φ = i + 1 − (n+1)x
+                let f = x1.max(mid);
+                if f < x2 {
+                    v += (1.0 + fi) * (x2 - f) - h1 * (x2 * x2 - f * f) / 2.0;
+                }
+                v
+            };
+            let bh = Mat::from_fn(n, 1, |i, _| bb * hat_integral(i + 1, beta.0, beta.1));
+            let ch = Mat::from_fn(1, n, |_, j| cc * hat_integral(j + 1, gamma.0, gamma.1));
+            use faer::linalg::solvers::Solve;
+            let lu = mm.partial_piv_lu();
+            let a = lu.solve(&k);
+            let b = lu.solve(&bh);
+            let q = ch.transpose() * &ch;
+            prob(id, "BB01AD 4.2: Rosen & Wang 1992, heat flow, n = 100", a, b, q, scal(1.), None, d)
+        }
+        19 => {
+            // BB01AD 4.3: l = 30 coupled masses, springs, dashpots (Hench et al. 1995), μ = 4,
+            // δ = 4, κ = 1; n = 2l, m = 2, Q = I, R = I
+            let l = 30;
+            let n = 2 * l;
+            let (mu, delta, kappa) = (4.0, 4.0, 1.0);
+            let t = kappa / mu;
+            let mut a = Mat::<f64>::zeros(n, n);
+            for i in 0..l {
+                a[(i, l + i)] = 1.0;
+                a[(l + i, l + i)] = -delta / mu;
+            }
+            a[(l, 0)] = -t;
+            a[(l, 1)] = t;
+            a[(n - 1, l - 2)] = t;
+            a[(n - 1, l - 1)] = -t;
+            for i in 1..l - 1 {
+                a[(l + i, i)] = -2.0 * t;
+                a[(l + i, i + 1)] = t;
+                a[(l + i, i - 1)] = t;
+            }
+            let mut b = Mat::<f64>::zeros(n, 2);
+            b[(l, 0)] = 1.0 / mu;
+            b[(n - 1, 1)] = -1.0 / mu;
+            prob(id, "BB01AD 4.3: Hench et al. 1995, 30 coupled masses, n = 60", a, b, eye(n), eye(2), None, d)
         }
         _ => return None,
     })
