@@ -5,6 +5,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod care;
 pub mod design;
 pub mod model;
 
@@ -24,6 +25,10 @@ pub enum Command {
     Design(design::Args),
     /// Assemble a vehicle's linear state-space model; print its signals and passive modes.
     Model(model::Args),
+    /// Solve a continuous-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
+    Care(care::CareArgs),
+    /// Solve a discrete-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
+    Dare(care::CareArgs),
 }
 
 /// Run one parsed command line.
@@ -31,5 +36,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Design(a) => design::run(a),
         Command::Model(a) => model::run(a),
+        Command::Care(a) => care::run_care(a),
+        Command::Dare(a) => care::run_dare(a),
     }
 }
