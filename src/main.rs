@@ -5,6 +5,13 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     use clap::Parser;
+    // A closed stdout pipe (`skyhook model … | head`) ends the process quietly, as in other Unix
+    // tools, instead of panicking inside print!.
+    #[cfg(unix)]
+    // SAFETY: setting a signal disposition to its default before any thread is spawned.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = skyhook::cli::Cli::parse();
     match skyhook::cli::run(cli) {
         Ok(code) => code,

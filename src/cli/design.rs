@@ -8,7 +8,9 @@ use std::process::ExitCode;
 
 /// Arguments of `skyhook design`.
 #[derive(clap::Args, Debug)]
-#[command(after_help = "Example:\n  skyhook design models/sasaki-pneumatic.json\n\nWrites into out/<model>/: the state-space model, its passive modes, the LQR gain files\n(JSON and C header) and the check report. Exit code 0 when every check holds, 1 when a\ncheck fails, 2 on bad input.")]
+#[command(
+    after_help = "Example:\n  skyhook design models/sasaki-pneumatic.json\n\nWrites into out/<model>/: the state-space model, its passive modes, the LQR gain files\n(JSON and C header) and the check report. Exit code 0 when every check holds, 1 when a\ncheck fails, 2 on bad input."
+)]
 pub struct Args {
     /// Vehicle model file (default pipeline model: models/sasaki-pneumatic.json).
     #[arg(default_value = "models/sasaki-pneumatic.json")]
@@ -24,15 +26,29 @@ pub struct Args {
 /// Run `skyhook design`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let vehicle = load_vehicle(&args.model)?;
-    let spec_path = args.spec.clone().unwrap_or_else(|| crate::model::spec::default_spec_path(&args.model));
+    let spec_path = args
+        .spec
+        .clone()
+        .unwrap_or_else(|| crate::model::spec::default_spec_path(&args.model));
     let spec = crate::model::spec::load_spec(&spec_path)?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&vehicle.desc.name));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&vehicle.desc.name));
     // 1. linear model at the spec's speed
     let opts = crate::synth::assembly_options(&spec);
-    let ss = assemble(&vehicle, &opts).with_context(|| format!("{}: cannot assemble", args.model.display()))?;
+    let ss = assemble(&vehicle, &opts)
+        .with_context(|| format!("{}: cannot assemble", args.model.display()))?;
     let modes = passive_modes(&ss)?;
     write_atomic_str(&out.join("statespace.json"), &ss.to_json())?;
     write_atomic_str(&out.join("modes.txt"), &super::model::summary(&ss, &modes))?;
-    println!("{}: linear model {}x{} (B {} inputs), passive modes -> {}", vehicle.desc.name, ss.a.nrows(), ss.a.ncols(), ss.b.ncols(), out.join("modes.txt").display());
+    println!(
+        "{}: linear model {}x{} (B {} inputs), passive modes -> {}",
+        vehicle.desc.name,
+        ss.a.nrows(),
+        ss.a.ncols(),
+        ss.b.ncols(),
+        out.join("modes.txt").display()
+    );
     Ok(ExitCode::SUCCESS)
 }

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 pub mod care;
 pub mod design;
 pub mod model;
+pub mod synth;
 
 /// skyhook — design optimal active-suspension controllers for railway vehicles and prove them.
 #[derive(Parser, Debug)]
@@ -25,6 +26,8 @@ pub enum Command {
     Design(design::Args),
     /// Assemble a vehicle's linear state-space model; print its signals and passive modes.
     Model(model::Args),
+    /// LQR gains for a vehicle from a spec, into a gain file (JSON or C header).
+    Synth(synth::Args),
     /// Solve a continuous-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
     Care(care::CareArgs),
     /// Solve a discrete-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
@@ -36,6 +39,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Design(a) => design::run(a),
         Command::Model(a) => model::run(a),
+        Command::Synth(a) => synth::run(a),
         Command::Care(a) => care::run_care(a),
         Command::Dare(a) => care::run_dare(a),
     }

@@ -33,7 +33,12 @@ const PADE13: [f64; 14] = [
 ];
 const THETA13: f64 = 5.371920351148152;
 
-fn check(name: &'static str, a: MatRef<'_, f64>, rows: usize, cols: usize) -> Result<(), ControlError> {
+fn check(
+    name: &'static str,
+    a: MatRef<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), ControlError> {
     if a.nrows() != rows || a.ncols() != cols {
         return Err(ControlError::DimensionMismatch {
             matrix: name,
@@ -85,11 +90,43 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
     let a2 = &a * &a;
     let a4 = &a2 * &a2;
     let a6 = &a4 * &a2;
-    let u_in = lin(&[(b[13], a6.as_ref()), (b[11], a4.as_ref()), (b[9], a2.as_ref())], n, 0.0);
-    let u_tail = lin(&[(b[7], a6.as_ref()), (b[5], a4.as_ref()), (b[3], a2.as_ref())], n, b[1]);
+    let u_in = lin(
+        &[
+            (b[13], a6.as_ref()),
+            (b[11], a4.as_ref()),
+            (b[9], a2.as_ref()),
+        ],
+        n,
+        0.0,
+    );
+    let u_tail = lin(
+        &[
+            (b[7], a6.as_ref()),
+            (b[5], a4.as_ref()),
+            (b[3], a2.as_ref()),
+        ],
+        n,
+        b[1],
+    );
     let u = &a * (&a6 * &u_in + &u_tail);
-    let v_in = lin(&[(b[12], a6.as_ref()), (b[10], a4.as_ref()), (b[8], a2.as_ref())], n, 0.0);
-    let v_tail = lin(&[(b[6], a6.as_ref()), (b[4], a4.as_ref()), (b[2], a2.as_ref())], n, b[0]);
+    let v_in = lin(
+        &[
+            (b[12], a6.as_ref()),
+            (b[10], a4.as_ref()),
+            (b[8], a2.as_ref()),
+        ],
+        n,
+        0.0,
+    );
+    let v_tail = lin(
+        &[
+            (b[6], a6.as_ref()),
+            (b[4], a4.as_ref()),
+            (b[2], a2.as_ref()),
+        ],
+        n,
+        b[0],
+    );
     let v = &a6 * &v_in + &v_tail;
     let p = &v + &u;
     let q = &v - &u;

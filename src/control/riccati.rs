@@ -162,11 +162,9 @@ fn min_sym_eigenvalue(m: MatRef<'_, f64>) -> f64 {
 
 /// Sorted eigenvalues of a real square matrix as (re, im).
 pub(crate) fn sorted_eigenvalues(m: MatRef<'_, f64>) -> Result<Vec<(f64, f64)>, ControlError> {
-    let ev = m
-        .eigenvalues()
-        .map_err(|_| ControlError::NoConvergence {
-            stage: "eigenvalues",
-        })?;
+    let ev = m.eigenvalues().map_err(|_| ControlError::NoConvergence {
+        stage: "eigenvalues",
+    })?;
     let mut v: Vec<(f64, f64)> = ev.iter().map(|z| (z.re, z.im)).collect();
     v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     Ok(v)
@@ -240,10 +238,12 @@ fn validate(
     }
     let q = checked_symmetric("Q", q)?;
     let r = checked_symmetric("R", r)?;
-    let llt = r.llt(Side::Lower).map_err(|_| ControlError::NotPositiveDefinite {
-        matrix: "R",
-        min_eigenvalue: min_sym_eigenvalue(r.as_ref()),
-    })?;
+    let llt = r
+        .llt(Side::Lower)
+        .map_err(|_| ControlError::NotPositiveDefinite {
+            matrix: "R",
+            min_eigenvalue: min_sym_eigenvalue(r.as_ref()),
+        })?;
     let rinv_bt = llt.solve(b.transpose());
     let g = sym((b * &rinv_bt).as_ref());
     let (at, qt, nt) = match nmat {
@@ -373,13 +373,17 @@ fn sign_of_hamiltonian(
         });
     }
     // S = −J W = [−W21, −W22; W11, W12]
-    let s = Mat::from_fn(nn, nn, |i, j| {
-        if i < h {
-            -w[(i + h, j)]
-        } else {
-            w[(i - h, j)]
-        }
-    });
+    let s = Mat::from_fn(
+        nn,
+        nn,
+        |i, j| {
+            if i < h {
+                -w[(i + h, j)]
+            } else {
+                w[(i - h, j)]
+            }
+        },
+    );
     Ok((s, iters))
 }
 
@@ -693,27 +697,30 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
     if let Some(nt) = &p.d.nt {
         bt_x += nt;
     }
-    let llt = p
-        .d
-        .r
-        .llt(Side::Lower)
-        .map_err(|_| ControlError::NotPositiveDefinite {
-            matrix: "R",
-            min_eigenvalue: min_sym_eigenvalue(p.d.r.as_ref()),
-        })?;
+    let llt =
+        p.d.r
+            .llt(Side::Lower)
+            .map_err(|_| ControlError::NotPositiveDefinite {
+                matrix: "R",
+                min_eigenvalue: min_sym_eigenvalue(p.d.r.as_ref()),
+            })?;
     let k = llt.solve(&bt_x);
     let acl = &p.d.a - &p.d.b * &k;
     let ev = sorted_eigenvalues(acl.as_ref())?;
     let max_re = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
     let dist = ev.iter().map(|z| z.0.abs()).fold(f64::INFINITY, f64::min);
     if max_re >= 0.0 {
-        let worst = ev.iter().copied().fold((f64::NEG_INFINITY, 0.0), |w, z| {
-            if z.0 > w.0 {
-                z
-            } else {
-                w
-            }
-        });
+        let worst =
+            ev.iter().copied().fold(
+                (f64::NEG_INFINITY, 0.0),
+                |w, z| {
+                    if z.0 > w.0 {
+                        z
+                    } else {
+                        w
+                    }
+                },
+            );
         if worst.0.abs() <= threshold {
             return Err(ControlError::NotDichotomic {
                 reason: NEAR_BOUNDARY,
@@ -998,12 +1005,16 @@ fn dare_core(
     let ev = sorted_eigenvalues(acl.as_ref())?;
     let modulus = |z: &(f64, f64)| (z.0 * z.0 + z.1 * z.1).sqrt();
     let max_mod = ev.iter().map(modulus).fold(0.0, f64::max);
-    let dist = ev.iter().map(|z| 1.0 - modulus(z)).fold(f64::INFINITY, f64::min);
+    let dist = ev
+        .iter()
+        .map(|z| 1.0 - modulus(z))
+        .fold(f64::INFINITY, f64::min);
     if max_mod >= 1.0 {
-        let worst = ev
-            .iter()
-            .copied()
-            .fold((0.0, 0.0), |w, z| if modulus(&z) > modulus(&w) { z } else { w });
+        let worst =
+            ev.iter().copied().fold(
+                (0.0, 0.0),
+                |w, z| if modulus(&z) > modulus(&w) { z } else { w },
+            );
         if (max_mod - 1.0).abs() <= threshold {
             return Err(ControlError::NotDichotomic {
                 reason: NEAR_BOUNDARY,

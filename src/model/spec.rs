@@ -128,13 +128,22 @@ impl Spec {
             for (i, w) in ws.iter().enumerate() {
                 let p = format!("{list}[{i}]");
                 if !seen.insert(w.signal.clone()) {
-                    ck.fail(format!("{p}.signal"), format!("signal \"{}\" weighted twice", w.signal));
+                    ck.fail(
+                        format!("{p}.signal"),
+                        format!("signal \"{}\" weighted twice", w.signal),
+                    );
                 }
                 if !w.max.value.is_finite() || w.max.value <= 0.0 {
-                    ck.fail(format!("{p}.max"), format!("value {} must be positive", w.max.value));
+                    ck.fail(
+                        format!("{p}.max"),
+                        format!("value {} must be positive", w.max.value),
+                    );
                 }
                 if !w.weight.is_finite() || w.weight <= 0.0 {
-                    ck.fail(format!("{p}.weight"), format!("value {} must be positive", w.weight));
+                    ck.fail(
+                        format!("{p}.weight"),
+                        format!("value {} must be positive", w.weight),
+                    );
                 }
                 if w.why.trim().is_empty() {
                     ck.fail(format!("{p}.why"), "say why this signal is weighted");
@@ -149,13 +158,19 @@ impl Spec {
                 ck.fail("hardware_delay", format!("value {} must be ≥ 0", s.value));
             }
             if s.unit != "s" {
-                ck.fail("hardware_delay.unit", format!("unit \"{}\" found, \"s\" expected", s.unit));
+                ck.fail(
+                    "hardware_delay.unit",
+                    format!("unit \"{}\" found, \"s\" expected", s.unit),
+                );
             }
         }
         if let Some(t) = &desc.check {
             let [lo, hi] = t.speed_factors;
             if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
-                ck.fail("check.speed_factors", format!("[{lo}, {hi}] must be positive and increasing"));
+                ck.fail(
+                    "check.speed_factors",
+                    format!("[{lo}, {hi}] must be positive and increasing"),
+                );
             }
             if t.speed_points == Some(0) {
                 ck.fail("check.speed_points", "must be at least 1");
@@ -172,33 +187,52 @@ impl Spec {
             }
             if let Some(q) = &t.max_spectral_abscissa {
                 if !q.value.is_finite() || q.unit != "1/s" {
-                    ck.fail("check.max_spectral_abscissa", format!("finite value in \"1/s\" expected, found {} {}", q.value, q.unit));
+                    ck.fail(
+                        "check.max_spectral_abscissa",
+                        format!(
+                            "finite value in \"1/s\" expected, found {} {}",
+                            q.value, q.unit
+                        ),
+                    );
                 }
             }
             match &t.delay_margin {
-                Some(DelayRequirement::Seconds(q)) => positive(&mut ck, "check.delay_margin", q, "s"),
-                Some(DelayRequirement::Keyword(k)) if k != "hardware" => {
-                    ck.fail("check.delay_margin", format!("\"{k}\" found, a quantity in s or \"hardware\" expected"))
+                Some(DelayRequirement::Seconds(q)) => {
+                    positive(&mut ck, "check.delay_margin", q, "s")
                 }
-                Some(DelayRequirement::Keyword(_)) => {
-                    if desc.hardware_delay.is_none() || desc.sample_period.is_none() {
-                        ck.fail("check.delay_margin", "\"hardware\" needs `hardware_delay` and `sample_period`");
-                    }
+                Some(DelayRequirement::Keyword(k)) if k != "hardware" => ck.fail(
+                    "check.delay_margin",
+                    format!("\"{k}\" found, a quantity in s or \"hardware\" expected"),
+                ),
+                Some(DelayRequirement::Keyword(_))
+                    if desc.hardware_delay.is_none() || desc.sample_period.is_none() =>
+                {
+                    ck.fail(
+                        "check.delay_margin",
+                        "\"hardware\" needs `hardware_delay` and `sample_period`",
+                    )
                 }
+                Some(DelayRequirement::Keyword(_)) => {}
                 None => {}
             }
         }
         ck.finish(&file)?;
         let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
         let model_file = dir.join(&desc.model);
-        Ok(Spec { desc, file, model_file })
+        Ok(Spec {
+            desc,
+            file,
+            model_file,
+        })
     }
 
     /// The delay-margin requirement in seconds, if any.
     pub fn delay_requirement(&self) -> Option<f64> {
         match self.desc.check.as_ref()?.delay_margin.as_ref()? {
             DelayRequirement::Seconds(q) => Some(q.value),
-            DelayRequirement::Keyword(_) => Some(self.desc.hardware_delay.as_ref()?.value + self.desc.sample_period.as_ref()?.value),
+            DelayRequirement::Keyword(_) => Some(
+                self.desc.hardware_delay.as_ref()?.value + self.desc.sample_period.as_ref()?.value,
+            ),
         }
     }
 }
@@ -208,7 +242,10 @@ fn positive(ck: &mut Check, path: &str, q: &Scalar, unit: &str) {
         ck.fail(path, format!("value {} must be positive", q.value));
     }
     if q.unit != unit {
-        ck.fail(format!("{path}.unit"), format!("unit \"{}\" found, \"{unit}\" expected", q.unit));
+        ck.fail(
+            format!("{path}.unit"),
+            format!("unit \"{}\" found, \"{unit}\" expected", q.unit),
+        );
     }
 }
 
@@ -222,6 +259,9 @@ pub fn load_spec(path: impl AsRef<Path>) -> Result<Spec, ModelError> {
 
 /// The conventional spec file of a vehicle file: `models/NAME.json` → `models/NAME.spec.json`.
 pub fn default_spec_path(model: &Path) -> PathBuf {
-    let stem = model.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let stem = model
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
     model.with_file_name(format!("{stem}.spec.json"))
 }

@@ -62,16 +62,33 @@ pub fn assembly_options(spec: &Spec) -> AssemblyOptions {
 /// Load the spec's vehicle, assemble it at the spec's speed and build the weights.
 pub fn prepare(spec: &Spec) -> Result<Problem, SynthError> {
     let vehicle = load_vehicle(&spec.model_file).map_err(|e| match e {
-        ModelError::Io { source, .. } => invalid(spec, "model".into(), format!("cannot read vehicle file {}: {source}", spec.model_file.display())),
+        ModelError::Io { source, .. } => invalid(
+            spec,
+            "model".into(),
+            format!(
+                "cannot read vehicle file {}: {source}",
+                spec.model_file.display()
+            ),
+        ),
         other => other,
     })?;
     let ss = assemble(&vehicle, &assembly_options(spec))?;
     let (q, r, n) = weights(&ss, spec)?;
-    Ok(Problem { vehicle, spec: spec.clone(), ss, q, r, n })
+    Ok(Problem {
+        vehicle,
+        spec: spec.clone(),
+        ss,
+        q,
+        r,
+        n,
+    })
 }
 
+/// (Q, R, N).
+pub type Weights = (Mat<f64>, Mat<f64>, Mat<f64>);
+
 /// Q, R, N of the spec's weights on the model `ss` (signal names and units checked).
-pub fn weights(ss: &StateSpace, spec: &Spec) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>), ModelError> {
+pub fn weights(ss: &StateSpace, spec: &Spec) -> Result<Weights, ModelError> {
     let (nx, nu) = (ss.a.nrows(), ss.b.ncols());
     let mut q = Mat::<f64>::zeros(nx, nx);
     let mut r = Mat::<f64>::zeros(nu, nu);
@@ -79,10 +96,25 @@ pub fn weights(ss: &StateSpace, spec: &Spec) -> Result<(Mat<f64>, Mat<f64>, Mat<
     for (i, w) in spec.desc.outputs.iter().enumerate() {
         let Some(o) = ss.output(&w.signal) else {
             let known: Vec<_> = ss.outputs.iter().map(|s| s.name.as_str()).collect();
-            return Err(invalid(spec, format!("outputs[{i}].signal"), format!("unknown output \"{}\"; the model has: {}", w.signal, known.join(", "))));
+            return Err(invalid(
+                spec,
+                format!("outputs[{i}].signal"),
+                format!(
+                    "unknown output \"{}\"; the model has: {}",
+                    w.signal,
+                    known.join(", ")
+                ),
+            ));
         };
         if w.max.unit != ss.outputs[o].unit {
-            return Err(invalid(spec, format!("outputs[{i}].max.unit"), format!("unit \"{}\" found, \"{}\" expected for {}", w.max.unit, ss.outputs[o].unit, w.signal)));
+            return Err(invalid(
+                spec,
+                format!("outputs[{i}].max.unit"),
+                format!(
+                    "unit \"{}\" found, \"{}\" expected for {}",
+                    w.max.unit, ss.outputs[o].unit, w.signal
+                ),
+            ));
         }
         let qy = w.weight / (w.max.value * w.max.value);
         for a in 0..nx {
@@ -103,16 +135,277 @@ pub fn weights(ss: &StateSpace, spec: &Spec) -> Result<(Mat<f64>, Mat<f64>, Mat<
     for (i, w) in spec.desc.inputs.iter().enumerate() {
         let Some(u) = ss.input(&w.signal) else {
             let known: Vec<_> = ss.inputs.iter().map(|s| s.name.as_str()).collect();
-            return Err(invalid(spec, format!("inputs[{i}].signal"), format!("unknown input \"{}\"; the model has: {}", w.signal, known.join(", "))));
+            return Err(invalid(
+                spec,
+                format!("inputs[{i}].signal"),
+                format!(
+                    "unknown input \"{}\"; the model has: {}",
+                    w.signal,
+                    known.join(", ")
+                ),
+            ));
         };
         if w.max.unit != ss.inputs[u].unit {
-            return Err(invalid(spec, format!("inputs[{i}].max.unit"), format!("unit \"{}\" found, \"{}\" expected for {}", w.max.unit, ss.inputs[u].unit, w.signal)));
+            return Err(invalid(
+                spec,
+                format!("inputs[{i}].max.unit"),
+                format!(
+                    "unit \"{}\" found, \"{}\" expected for {}",
+                    w.max.unit, ss.inputs[u].unit, w.signal
+                ),
+            ));
         }
         r[(u, u)] += w.weight / (w.max.value * w.max.value);
         covered[u] = true;
     }
     if let Some(j) = covered.iter().position(|c| !c) {
-        return Err(invalid(spec, "inputs".into(), format!("input \"{}\" has no weight: every input needs one (R must be positive definite)", ss.inputs[j].name)));
+        return Err(invalid(
+            spec,
+            "inputs".into(),
+            format!(
+                "input \"{}\" has no weight: every input needs one (R must be positive definite)",
+                ss.inputs[j].name
+            ),
+        ));
     }
     Ok((q, r, n))
+}
+
+/// Sampled-data design: the ZOH model and its DARE solution for the spec's control period.
+#[derive(Debug, Clone)]
+pub struct Sampled {
+    /// Control period h, s.
+    pub period: f64,
+    /// Φ = e^{Ah}.
+    pub phi: Mat<f64>,
+    /// Γ = ∫₀ʰ e^{As} ds B.
+    pub gamma: Mat<f64>,
+    /// The DARE solution (gain Kd, poles in the z-plane, certificate).
+    pub solution: crate::control::RiccatiSolution,
+}
+
+/// A finished LQR design.
+#[derive(Debug, Clone)]
+pub struct Synthesis {
+    /// The problem it solved.
+    pub problem: Problem,
+    /// The CARE solution (gain K, closed-loop poles, certificate).
+    pub care: crate::control::RiccatiSolution,
+    /// The sampled-data gain, when the spec gives a control period.
+    pub sampled: Option<Sampled>,
+}
+
+/// Failure of a synthesis.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// Setting up the problem failed.
+    #[error(transparent)]
+    Setup(#[from] SynthError),
+    /// The Riccati solve failed (with its diagnosis).
+    #[error("{model}: LQR synthesis failed: {source}")]
+    Riccati {
+        /// Model name.
+        model: String,
+        /// The solver's error.
+        source: crate::control::ControlError,
+    },
+}
+
+/// LQR gains for a spec: the CARE and, with a sample period, the DARE of the ZOH model with the
+/// continuous cost sampled over one period (Van Loan 1978), so that both gains minimise the
+/// same cost.
+pub fn synthesize(spec: &Spec) -> Result<Synthesis, SolveError> {
+    let problem = prepare(spec)?;
+    let s = crate::control::RiccatiSettings::default();
+    let p = &problem;
+    let model = p.vehicle.desc.name.clone();
+    let err = |source| SolveError::Riccati {
+        model: model.clone(),
+        source,
+    };
+    // Solve in balanced coordinates x = T x̃ (T diagonal, powers of two: exact), then map back.
+    let t = balance(&p.ss.a);
+    let (a, b, q, n) = (
+        similar(&p.ss.a, &t),
+        left(&p.ss.b, &t),
+        congruent(&p.q, &t),
+        right_scale(&p.n, &t),
+    );
+    let mut care = crate::control::solve_care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        p.r.as_ref(),
+        Some(n.as_ref()),
+        &s,
+    )
+    .map_err(err)?;
+    unscale(&mut care, &t);
+    let sampled = match &spec.desc.sample_period {
+        None => None,
+        Some(h) => {
+            let h = h.value;
+            let (phi, gamma) =
+                crate::control::discretize::c2d_zoh(a.as_ref(), b.as_ref(), h).map_err(err)?;
+            let (qd, rd, nd) = crate::control::discretize::sampled_lqr_weights(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                p.r.as_ref(),
+                Some(n.as_ref()),
+                h,
+            )
+            .map_err(err)?;
+            let qd = symmetrise(&qd);
+            let rd = symmetrise(&rd);
+            let mut solution = crate::control::solve_dare(
+                phi.as_ref(),
+                gamma.as_ref(),
+                qd.as_ref(),
+                rd.as_ref(),
+                Some(nd.as_ref()),
+                &s,
+            )
+            .map_err(err)?;
+            unscale(&mut solution, &t);
+            // Φ and Γ in the model's own (unscaled) coordinates
+            let tinv: Vec<f64> = t.iter().map(|v| 1.0 / v).collect();
+            let phi = similar(&phi, &tinv);
+            let gamma = left(&gamma, &tinv);
+            Some(Sampled {
+                period: h,
+                phi,
+                gamma,
+                solution,
+            })
+        }
+    };
+    Ok(Synthesis {
+        problem,
+        care,
+        sampled,
+    })
+}
+
+/// Diagonal balancing of A by Osborne's iteration with powers of two (the scaling of LAPACK's
+/// xGEBAL, Parlett & Reinsch 1969): returns t with T = diag(t) such that T⁻¹AT has rows and columns
+/// of comparable norm. The vehicle models mix metres, radians, newtons and cubic metres, so their
+/// raw A spans ten orders of magnitude; the Riccati solvers see the balanced problem.
+pub fn balance(a: &Mat<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    let mut t = vec![1.0f64; n];
+    for _sweep in 0..100 {
+        let mut done = true;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in 0..n {
+                if j != i {
+                    c += (a[(j, i)] * t[i] / t[j]).abs();
+                    r += (a[(i, j)] * t[j] / t[i]).abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let mut f = 1.0;
+            let (mut cc, mut rr) = (c, r);
+            while cc < rr / 2.0 {
+                cc *= 2.0;
+                rr /= 2.0;
+                f *= 2.0;
+            }
+            while cc >= rr * 2.0 {
+                cc /= 2.0;
+                rr *= 2.0;
+                f /= 2.0;
+            }
+            if (cc + rr) < 0.95 * (c + r) {
+                t[i] *= f;
+                done = false;
+            }
+        }
+        if done {
+            break;
+        }
+    }
+    t
+}
+
+fn similar(a: &Mat<f64>, t: &[f64]) -> Mat<f64> {
+    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] * t[j] / t[i])
+}
+fn left(b: &Mat<f64>, t: &[f64]) -> Mat<f64> {
+    Mat::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / t[i])
+}
+fn congruent(q: &Mat<f64>, t: &[f64]) -> Mat<f64> {
+    Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] * t[i] * t[j])
+}
+fn right_scale(n: &Mat<f64>, t: &[f64]) -> Mat<f64> {
+    Mat::from_fn(n.nrows(), n.ncols(), |i, j| n[(i, j)] * t[i])
+}
+/// Map a solution of the balanced problem back: X = T⁻¹X̃T⁻¹, K = K̃T⁻¹ (eigenvalues unchanged).
+fn unscale(s: &mut crate::control::RiccatiSolution, t: &[f64]) {
+    let x = &s.x;
+    s.x = Mat::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] / (t[i] * t[j]));
+    let k = &s.k;
+    s.k = Mat::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / t[j]);
+}
+
+fn symmetrise(m: &Mat<f64>) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| 0.5 * (m[(i, j)] + m[(j, i)]))
+}
+
+/// The certificate as JSON (every field, named as in [`crate::control::Certificate`]).
+pub fn certificate_json(c: &crate::control::Certificate) -> serde_json::Value {
+    let num = |v: f64| {
+        if v.is_finite() {
+            serde_json::json!(v)
+        } else {
+            serde_json::Value::Null
+        }
+    };
+    serde_json::json!({
+        "relative_residual": num(c.relative_residual),
+        "residual_norm": num(c.residual_norm),
+        "condition_estimate": num(c.condition_estimate),
+        "forward_error_estimate": num(c.forward_error_estimate),
+        "imaginary_axis_distance": num(c.imaginary_axis_distance),
+        "dichotomy_threshold": num(c.dichotomy_threshold),
+        "inverse_sep_estimate": num(c.inverse_sep_estimate),
+        "refinement_steps": c.refinement_steps,
+        "sign_iterations": c.sign_iterations,
+        "scaling": num(c.scaling),
+        "method": c.method,
+    })
+}
+
+fn rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+/// The gain file of a synthesis (hashes of the model and spec files as they are on disk).
+pub fn gain_file(s: &Synthesis) -> std::io::Result<crate::report::gains::GainFile> {
+    use crate::report::gains::{DiscreteGains, FileRef, GainFile, SignalRef, SCHEMA};
+    let p = &s.problem;
+    let poles = |v: &[(f64, f64)]| v.iter().map(|&(re, im)| [re, im]).collect::<Vec<_>>();
+    Ok(GainFile {
+        schema: SCHEMA.into(),
+        model: FileRef::of(&p.vehicle.desc.name, &p.spec.model_file)?,
+        spec: FileRef::of(&p.spec.desc.name, &p.spec.file)?,
+        speed: p.ss.speed,
+        law: "u = -K x (continuous); u[k] = -Kd x[k] held for one period (discrete)".into(),
+        states: p.ss.states.iter().map(SignalRef::from).collect(),
+        inputs: p.ss.inputs.iter().map(SignalRef::from).collect(),
+        k: rows(&s.care.k),
+        closed_loop_poles: poles(&s.care.closed_loop_eigenvalues),
+        certificate: certificate_json(&s.care.certificate),
+        discrete: s.sampled.as_ref().map(|d| DiscreteGains {
+            period: d.period,
+            kd: rows(&d.solution.k),
+            closed_loop_poles: poles(&d.solution.closed_loop_eigenvalues),
+            certificate: certificate_json(&d.solution.certificate),
+        }),
+    })
 }
