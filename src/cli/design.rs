@@ -50,5 +50,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ss.b.ncols(),
         out.join("modes.txt").display()
     );
+    // 2. LQR synthesis → gain files
+    let (synth, gains) = super::synth::synthesize_to(&args.model, Some(&spec_path))?;
+    write_atomic_str(&out.join("gains.json"), &gains.to_json())?;
+    write_atomic_str(&out.join("gains.h"), &gains.to_c_header())?;
+    let summary = super::synth::summary(&synth);
+    write_atomic_str(&out.join("synthesis.txt"), &summary)?;
+    println!("{}", summary.lines().take(3).collect::<Vec<_>>().join("\n"));
+    println!("gain files -> {} and gains.h", out.join("gains.json").display());
     Ok(ExitCode::SUCCESS)
 }
