@@ -84,7 +84,7 @@ pub fn modes_of(a: &Mat<f64>, ss: &StateSpace) -> Result<Vec<Mode>, EigenError> 
             re: l.re,
             im: l.im,
             frequency_hz: mag / (2.0 * std::f64::consts::PI),
-            damping_ratio: if mag > 0.0 { -l.re / mag } else { 0.0 },
+            damping_ratio: if mag > zero_tol { -l.re / mag } else { 0.0 },
             dominant,
             share,
             integrator: mag <= zero_tol,
