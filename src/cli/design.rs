@@ -57,6 +57,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let summary = super::synth::summary(&synth);
     write_atomic_str(&out.join("synthesis.txt"), &summary)?;
     println!("{}", summary.lines().take(3).collect::<Vec<_>>().join("\n"));
-    println!("gain files -> {} and gains.h", out.join("gains.json").display());
+    println!(
+        "gain files -> {} and gains.h",
+        out.join("gains.json").display()
+    );
     Ok(ExitCode::SUCCESS)
 }

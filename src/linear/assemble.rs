@@ -10,7 +10,7 @@
 //! actuator of force f adds Jᵀ f. Creep adds the non-symmetric, speed-dependent terms of
 //! [`crate::physics::creep`]. The equations of motion M q̈ = F(q, q̇, w, f) are then put in
 //! first-order form.
-use super::statespace::{SecondOrder, Signal, StateSpace};
+use super::statespace::{ElementJacobian, SecondOrder, Signal, StateSpace};
 use crate::model::vehicle::{ActuatorKind, Dof, ElementKind, Vehicle};
 use crate::physics::creep;
 use crate::physics::hydraulic::HydraulicActuator;
@@ -310,6 +310,8 @@ pub fn assemble(vehicle: &Vehicle, opts: &AssemblyOptions) -> Result<StateSpace,
         pn: Option<PneumaticActuator>,
         hy: Option<HydraulicActuator>,
     }
+    // Passive elements and creep only (the nonlinear simulator adds the actuators itself).
+    let (k_elements, c_elements, fw_elements) = (k.clone(), c.clone(), fw.clone());
     let mut acts = Vec::new();
     for a in &d.actuators {
         let n = unit(a.direction);
@@ -677,6 +679,35 @@ pub fn assemble(vehicle: &Vehicle, opts: &AssemblyOptions) -> Result<StateSpace,
             k_creep,
             c_creep,
             coords: coord_sigs,
+            k_elements,
+            c_elements,
+            fw_elements,
+            elements: d
+                .elements
+                .iter()
+                .zip(&element_jacs)
+                .map(|(e, j)| ElementJacobian {
+                    name: e.name.clone(),
+                    jq: j.q.clone(),
+                    jp: j.p.clone(),
+                    bump_stop: e
+                        .bump_stop
+                        .as_ref()
+                        .map(|b| (b.clearance.value, b.stiffness.value)),
+                })
+                .collect(),
+            actuators: d
+                .actuators
+                .iter()
+                .zip(&acts)
+                .map(|(a, x)| ElementJacobian {
+                    name: a.name.clone(),
+                    jq: x.j.q.clone(),
+                    jp: x.j.p.clone(),
+                    bump_stop: None,
+                })
+                .collect(),
+            prescribed: g.presc.iter().map(|p| (p.disp, p.rate)).collect(),
         },
     })
 }

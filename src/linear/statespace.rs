@@ -41,6 +41,32 @@ pub struct SecondOrder {
     pub c_creep: Mat<f64>,
     /// The generalised coordinates.
     pub coords: Vec<Signal>,
+    /// Stiffness of the passive elements alone (no actuator), N/m-like.
+    pub k_elements: Mat<f64>,
+    /// Damping of the passive elements alone.
+    pub c_elements: Mat<f64>,
+    /// Generalised force per unit disturbance of the passive elements and creep (nq × nw).
+    pub fw_elements: Mat<f64>,
+    /// Each passive element's Jacobian (for strokes and bump stops in the nonlinear simulator).
+    pub elements: Vec<ElementJacobian>,
+    /// Each actuator's Jacobian (force Jᵀf on the bodies; extension J q + J_p q_p).
+    pub actuators: Vec<ElementJacobian>,
+    /// For each prescribed coordinate (in J_p's order): the disturbance index of its
+    /// displacement and, if declared, of its rate.
+    pub prescribed: Vec<(usize, Option<usize>)>,
+}
+
+/// The Jacobian of an element or actuator: deflection = jq·q + jp·q_p.
+#[derive(Debug, Clone)]
+pub struct ElementJacobian {
+    /// Element or actuator name.
+    pub name: String,
+    /// Part on the generalised coordinates.
+    pub jq: Vec<f64>,
+    /// Part on the prescribed coordinates.
+    pub jp: Vec<f64>,
+    /// Bump stop (clearance m, stiffness N/m), if any.
+    pub bump_stop: Option<(f64, f64)>,
 }
 
 /// ẋ = A x + B u + D w; y = C x + Du u + Dw w.

@@ -1,1 +1,2 @@
-//! (module under construction: see the issues)
+//! Nonlinear simulation: plants, controllers, excitations.
+pub mod railcar;

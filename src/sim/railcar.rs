@@ -1,0 +1,435 @@
+//! Nonlinear 7-DOF railcar plant: the vehicle file's bodies, elements and creep (small-angle
+//! kinematics, the same Jacobians as the linear view), bump stops on the element strokes, and the
+//! actuators' nonlinear physics from [`crate::physics`] — pneumatic chambers (orifice flow,
+//! polytropic air, saturation of the valve duties) and hydraulic lines (Boyle accumulators,
+//! laminar chokes, flow-valve lag and limit).
+//!
+//! State: x = [q, q̇, actuator states] with two chamber pressures (Pa) per pneumatic actuator and
+//! (V, Q_valve) per hydraulic actuator. The controller sees the linear model's state
+//! ([`RailcarPlant::linear_state`]: the interleaved q, q̇ and the actuator force or volume).
+//!
+//! The pneumatic valve sets are modelled by their mean flow over a PWM period (duty × full-open
+//! flow, [`crate::physics::pneumatic`]); the PWM sequence and valve delays are the next
+//! refinement (issue 6).
+use crate::linear::{PneumaticInputs, StateSpace};
+use crate::model::vehicle::ActuatorKind;
+use crate::model::Vehicle;
+use crate::physics::hydraulic::HydraulicActuator;
+use crate::physics::pneumatic::PneumaticActuator;
+use faer::Mat;
+
+/// One actuator's hardware.
+#[derive(Debug, Clone)]
+enum Hardware {
+    Force,
+    Pneumatic(PneumaticActuator),
+    Hydraulic {
+        phys: HydraulicActuator,
+        omega_b: f64,
+        q_max: f64,
+    },
+}
+
+#[derive(Debug, Clone)]
+struct Act {
+    jq: Vec<f64>,
+    jp: Vec<f64>,
+    hw: Hardware,
+    /// Index of its first state in x.
+    state: usize,
+    /// Index of its first input in u (linear-model input order).
+    input: usize,
+}
+
+/// The nonlinear plant.
+#[derive(Debug, Clone)]
+pub struct RailcarPlant {
+    nq: usize,
+    nw: usize,
+    minv: Vec<f64>,
+    k: Mat<f64>,
+    c: Mat<f64>,
+    fw: Mat<f64>,
+    bumps: Vec<(Vec<f64>, Vec<f64>, f64, f64)>,
+    acts: Vec<Act>,
+    prescribed: Vec<(usize, Option<usize>)>,
+    combined: bool,
+    n: usize,
+    ideal_valves: bool,
+}
+
+impl RailcarPlant {
+    /// Build the plant of `vehicle` from its linear model `ss` (assembled at the running speed
+    /// and with the input layout the controller uses).
+    pub fn new(vehicle: &Vehicle, ss: &StateSpace, inputs: PneumaticInputs) -> RailcarPlant {
+        let so = &ss.second_order;
+        let nq = so.coords.len();
+        let k = &so.k_elements + &so.k_creep;
+        let c = &so.c_elements + &so.c_creep;
+        let mut acts = Vec::new();
+        let mut state = 2 * nq;
+        let mut input = 0;
+        for (a, j) in vehicle.desc.actuators.iter().zip(&so.actuators) {
+            let (hw, ns, ni) = match a.kind {
+                ActuatorKind::Force => (Hardware::Force, 0, 1),
+                ActuatorKind::Pneumatic => {
+                    let p = PneumaticActuator::from_file(a.pneumatic.as_ref().expect("validated"));
+                    (
+                        Hardware::Pneumatic(p),
+                        2,
+                        if inputs == PneumaticInputs::Combined {
+                            1
+                        } else {
+                            2
+                        },
+                    )
+                }
+                ActuatorKind::Hydraulic => {
+                    let h = a.hydraulic.as_ref().expect("validated");
+                    (
+                        Hardware::Hydraulic {
+                            phys: HydraulicActuator::from_file(h),
+                            omega_b: 2.0 * std::f64::consts::PI * h.valve_bandwidth.value,
+                            q_max: h.flow_limit.value,
+                        },
+                        2,
+                        1,
+                    )
+                }
+            };
+            acts.push(Act {
+                jq: j.jq.clone(),
+                jp: j.jp.clone(),
+                hw,
+                state,
+                input,
+            });
+            state += ns;
+            input += ni;
+        }
+        RailcarPlant {
+            nq,
+            nw: ss.disturbances.len(),
+            minv: (0..nq).map(|i| 1.0 / so.m[(i, i)]).collect(),
+            k,
+            c,
+            fw: so.fw_elements.clone(),
+            bumps: so
+                .elements
+                .iter()
+                .filter_map(|e| {
+                    e.bump_stop
+                        .map(|(cl, kb)| (e.jq.clone(), e.jp.clone(), cl, kb))
+                })
+                .collect(),
+            acts,
+            prescribed: so.prescribed.clone(),
+            combined: inputs == PneumaticInputs::Combined,
+            n: state,
+            ideal_valves: false,
+        }
+    }
+
+    /// Idealise the hydraulic flow valves (delivered flow = command, no lag, no limit): the
+    /// hardware the linear model describes, for checking the linearisation itself.
+    pub fn with_ideal_valves(mut self) -> Self {
+        self.ideal_valves = true;
+        self
+    }
+
+    /// Number of states of the nonlinear plant.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True when the plant has no state (never for a valid vehicle).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Rest state: mid-stroke, balancing pressures, empty valve flows.
+    pub fn initial_state(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.n];
+        for a in &self.acts {
+            if let Hardware::Pneumatic(p) = &a.hw {
+                x[a.state] = p.p10;
+                x[a.state + 1] = p.p20();
+            }
+        }
+        x
+    }
+
+    fn stroke(&self, jq: &[f64], jp: &[f64], x: &[f64], w: &[f64]) -> (f64, f64) {
+        let nq = self.nq;
+        let mut s = 0.0;
+        let mut v = 0.0;
+        for i in 0..nq {
+            s += jq[i] * x[i];
+            v += jq[i] * x[nq + i];
+        }
+        for (pi, &(d, r)) in self.prescribed.iter().enumerate() {
+            if jp[pi] != 0.0 {
+                s += jp[pi] * w[d];
+                if let Some(r) = r {
+                    v += jp[pi] * w[r];
+                }
+            }
+        }
+        (s, v)
+    }
+
+    /// Actuator forces (N) at state x.
+    pub fn actuator_forces(&self, x: &[f64], u: &[f64], w: &[f64]) -> Vec<f64> {
+        self.acts
+            .iter()
+            .map(|a| match &a.hw {
+                Hardware::Force => u[a.input],
+                Hardware::Pneumatic(p) => p.force(x[a.state], x[a.state + 1]),
+                Hardware::Hydraulic { phys, .. } => {
+                    let (s, v) = self.stroke(&a.jq, &a.jp, x, w);
+                    let q = if self.ideal_valves {
+                        u[a.input]
+                    } else {
+                        x[a.state + 1]
+                    };
+                    phys.force(x[a.state], s, v, q).unwrap_or(0.0)
+                }
+            })
+            .collect()
+    }
+
+    /// Right-hand side ẋ = f(x, u, w) with u in the linear model's input units.
+    pub fn rhs(&self, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]) {
+        let nq = self.nq;
+        let mut f = vec![0.0; nq];
+        for (i, fi) in f.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for j in 0..nq {
+                s -= self.k[(i, j)] * x[j] + self.c[(i, j)] * x[nq + j];
+            }
+            for j in 0..self.nw {
+                s += self.fw[(i, j)] * w[j];
+            }
+            *fi = s;
+        }
+        for (jq, jp, cl, kb) in &self.bumps {
+            let (s, _) = self.stroke(jq, jp, x, w);
+            let over = if s > *cl {
+                s - cl
+            } else if s < -cl {
+                s + cl
+            } else {
+                0.0
+            };
+            if over != 0.0 {
+                for i in 0..nq {
+                    f[i] -= kb * over * jq[i];
+                }
+            }
+        }
+        let forces = self.actuator_forces(x, u, w);
+        for (a, fa) in self.acts.iter().zip(&forces) {
+            for i in 0..nq {
+                f[i] += a.jq[i] * fa;
+            }
+            match &a.hw {
+                Hardware::Force => {}
+                Hardware::Pneumatic(p) => {
+                    let (s, v) = self.stroke(&a.jq, &a.jp, x, w);
+                    let (n1, n2) = if self.combined {
+                        (u[a.input], -u[a.input])
+                    } else {
+                        (u[a.input], u[a.input + 1])
+                    };
+                    let (p1, p2) = (x[a.state], x[a.state + 1]);
+                    // saturation: the valves realise ν only inside [−ṁ_d/ṁ_c, 1]
+                    let clip = |nu: f64, pr: f64| {
+                        let (lo, hi) = p.equivalent_duty_range(pr);
+                        nu.clamp(lo, hi)
+                    };
+                    let (d1, d2) = p.pressure_rates(p1, p2, s, v, clip(n1, p1), clip(n2, p2));
+                    dx[a.state] = d1;
+                    dx[a.state + 1] = d2;
+                }
+                Hardware::Hydraulic { omega_b, q_max, .. } => {
+                    if self.ideal_valves {
+                        dx[a.state] = u[a.input];
+                        dx[a.state + 1] = 0.0;
+                    } else {
+                        let qcmd = u[a.input].clamp(-q_max, *q_max);
+                        dx[a.state] = x[a.state + 1];
+                        dx[a.state + 1] = omega_b * (qcmd - x[a.state + 1]);
+                    }
+                }
+            }
+        }
+        for i in 0..nq {
+            dx[i] = x[nq + i];
+            dx[nq + i] = f[i] * self.minv[i];
+        }
+    }
+
+    /// The linear model's state (interleaved q, q̇, then each actuator's force or volume).
+    pub fn linear_state(&self, x: &[f64], w: &[f64]) -> Vec<f64> {
+        let nq = self.nq;
+        let mut z = Vec::with_capacity(2 * nq + self.acts.len());
+        for i in 0..nq {
+            z.push(x[i]);
+            z.push(x[nq + i]);
+        }
+        let _ = w;
+        for a in &self.acts {
+            match &a.hw {
+                Hardware::Force => {}
+                Hardware::Pneumatic(p) => z.push(p.force(x[a.state], x[a.state + 1])),
+                Hardware::Hydraulic { .. } => z.push(x[a.state]),
+            }
+        }
+        z
+    }
+
+    /// Generalised displacement q_i of the state x.
+    pub fn coordinate(&self, x: &[f64], i: usize) -> f64 {
+        x[i]
+    }
+}
+
+/// Sinusoidal excitation of the rolling-stock test plant (Sasaki Fig 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Channel {
+    /// Vertical: z0 = A sin ωt, ż0 = Aω cos ωt.
+    Vertical,
+    /// Lateral alignment: y0 = A sin ωt.
+    Lateral,
+    /// Rolling (cross-level): φ0 = A sin ωt, φ̇0 = Aω cos ωt.
+    Rolling,
+}
+
+/// Disturbance vector of a test-plant sine for Sasaki's w = [z0, ż0, y0, φ0, φ̇0] at time t.
+pub fn test_plant_sine(ch: Channel, amplitude: f64, omega: f64, t: f64, w: &mut [f64]) {
+    w.iter_mut().for_each(|v| *v = 0.0);
+    let (s, c) = (
+        amplitude * (omega * t).sin(),
+        amplitude * omega * (omega * t).cos(),
+    );
+    match ch {
+        Channel::Vertical => {
+            w[0] = s;
+            w[1] = c;
+        }
+        Channel::Lateral => w[2] = s,
+        Channel::Rolling => {
+            w[3] = s;
+            w[4] = c;
+        }
+    }
+}
+
+/// The controller driving the plant.
+#[derive(Debug, Clone)]
+pub enum Controller {
+    /// Valves closed (u = 0).
+    Passive,
+    /// u = −K x_lin evaluated continuously (at every integrator stage): the loop the linear
+    /// closed-loop model describes exactly.
+    Continuous(Mat<f64>),
+    /// u[k] = −Kd x_lin(t_k), held for one period (zero-order hold), as a digital controller.
+    Sampled {
+        /// Gain.
+        kd: Mat<f64>,
+        /// Control period, s.
+        period: f64,
+    },
+}
+
+fn gain_times(k: &Mat<f64>, z: &[f64], u: &mut [f64]) {
+    for (i, ui) in u.iter_mut().enumerate() {
+        let mut s = 0.0;
+        for (j, zj) in z.iter().enumerate() {
+            s -= k[(i, j)] * zj;
+        }
+        *ui = s;
+    }
+}
+
+/// Steady-state amplitude ratio of a sine excitation: the carbody coordinate `coord`'s amplitude
+/// over the excitation amplitude, from a fixed-step RK4 run (step `dt`, an integer fraction of the
+/// control period) of `settle` periods of the excitation followed by `measure` periods over which
+/// the response's Fourier coefficient at ω is computed (exact for a periodic steady state).
+#[allow(clippy::too_many_arguments)]
+pub fn sine_amplitude_ratio(
+    plant: &RailcarPlant,
+    ctl: &Controller,
+    nu: usize,
+    ch: Channel,
+    amplitude: f64,
+    omega: f64,
+    coord: usize,
+    dt: f64,
+    settle: usize,
+    measure: usize,
+) -> f64 {
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let t_end = (settle + measure) as f64 * period;
+    let t_meas = settle as f64 * period;
+    let mut x = plant.initial_state();
+    let n = x.len();
+    let mut w = vec![0.0; 5];
+    let mut u = vec![0.0; nu];
+    let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    let steps = (t_end / dt).ceil() as usize;
+    let h = t_end / steps as f64;
+    let (mut sc, mut cc, mut tsum) = (0.0, 0.0, 0.0);
+    let sample_every = match ctl {
+        Controller::Sampled { period, .. } => ((period / h).round() as usize).max(1),
+        _ => 1,
+    };
+    let eval = |t: f64, xv: &[f64], u: &mut [f64], w: &mut [f64], dxv: &mut [f64]| {
+        test_plant_sine(ch, amplitude, omega, t, w);
+        if let Controller::Continuous(k) = ctl {
+            gain_times(k, &plant.linear_state(xv, w), u);
+        }
+        plant.rhs(xv, u, w, dxv);
+    };
+    for step in 0..steps {
+        let t = step as f64 * h;
+        if let Controller::Sampled { kd, .. } = ctl {
+            if step % sample_every == 0 {
+                test_plant_sine(ch, amplitude, omega, t, &mut w);
+                gain_times(kd, &plant.linear_state(&x, &w), &mut u);
+            }
+        }
+        eval(t, &x, &mut u, &mut w, &mut k1);
+        for i in 0..n {
+            xs[i] = x[i] + 0.5 * h * k1[i];
+        }
+        eval(t + 0.5 * h, &xs, &mut u, &mut w, &mut k2);
+        for i in 0..n {
+            xs[i] = x[i] + 0.5 * h * k2[i];
+        }
+        eval(t + 0.5 * h, &xs, &mut u, &mut w, &mut k3);
+        for i in 0..n {
+            xs[i] = x[i] + h * k3[i];
+        }
+        eval(t + h, &xs, &mut u, &mut w, &mut k4);
+        for i in 0..n {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        let t1 = t + h;
+        if t1 > t_meas + 0.5 * h {
+            let q = plant.coordinate(&x, coord);
+            sc += q * (omega * t1).sin() * h;
+            cc += q * (omega * t1).cos() * h;
+            tsum += h;
+        }
+    }
+    let a = 2.0 * sc / tsum;
+    let b = 2.0 * cc / tsum;
+    (a * a + b * b).sqrt() / amplitude
+}
