@@ -207,8 +207,8 @@ impl RailcarPlant {
             for j in 0..nq {
                 s -= self.k[(i, j)] * x[j] + self.c[(i, j)] * x[nq + j];
             }
-            for j in 0..self.nw {
-                s += self.fw[(i, j)] * w[j];
+            for (j, wj) in w.iter().enumerate().take(self.nw) {
+                s += self.fw[(i, j)] * wj;
             }
             *fi = s;
         }
@@ -222,15 +222,15 @@ impl RailcarPlant {
                 0.0
             };
             if over != 0.0 {
-                for i in 0..nq {
-                    f[i] -= kb * over * jq[i];
+                for (fi, ji) in f.iter_mut().zip(jq) {
+                    *fi -= kb * over * ji;
                 }
             }
         }
         let forces = self.actuator_forces(x, u, w);
         for (a, fa) in self.acts.iter().zip(&forces) {
-            for i in 0..nq {
-                f[i] += a.jq[i] * fa;
+            for (fi, ji) in f.iter_mut().zip(&a.jq) {
+                *fi += ji * fa;
             }
             match &a.hw {
                 Hardware::Force => {}
