@@ -5,7 +5,9 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod fit_disturbance;
 pub mod model;
+pub mod simulate;
 
 /// skyhook — design optimal active-suspension controllers for railway vehicles and prove them.
 #[derive(Parser, Debug)]
@@ -21,11 +23,17 @@ pub struct Cli {
 pub enum Command {
     /// Assemble a vehicle's linear state-space model; print its signals and passive modes.
     Model(model::Args),
+    /// Simulate a thesis case (models/cases/*.json): metrics on stdout, plots under out/.
+    Simulate(simulate::Args),
+    /// Fit the 9-sine truck input to the thesis's passive figures (Table 4.1).
+    FitDisturbance(fit_disturbance::Args),
 }
 
 /// Run one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Model(a) => model::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::FitDisturbance(a) => fit_disturbance::run(a),
     }
 }

@@ -1,1 +1,233 @@
-//! (module under construction: see the issues)
+//! Metrics of a simulated trace: rms and peak, Welch power spectral density, air consumption
+//! (scfm) and compressor power (thesis eqs 2.4.12–2.4.14).
+use crate::physics::cylinder::CylinderPair;
+use crate::physics::gas::{units, Gas, G0, P_ATM};
+use crate::sim::SimResult;
+
+/// Root mean square (about zero) of a sample; 0 for an empty slice.
+///
+/// The SYS listing prints the standard deviation (mean removed); for a sum of sines over many
+/// periods the mean is negligible and the two agree to well below the quoted digits.
+pub fn rms(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// Largest absolute value.
+pub fn peak(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// A one-sided power spectral density.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Psd {
+    /// Frequencies, Hz.
+    pub freq: Vec<f64>,
+    /// Density, (signal unit)²/Hz.
+    pub density: Vec<f64>,
+    /// Number of averaged segments.
+    pub segments: usize,
+}
+
+fn fft_in_place(re: &mut [f64], im: &mut [f64]) {
+    let n = re.len();
+    debug_assert!(n.is_power_of_two());
+    let mut j = 0;
+    for i in 1..n {
+        let mut bit = n >> 1;
+        while j & bit != 0 {
+            j ^= bit;
+            bit >>= 1;
+        }
+        j |= bit;
+        if i < j {
+            re.swap(i, j);
+            im.swap(i, j);
+        }
+    }
+    let mut len = 2;
+    while len <= n {
+        let ang = -std::f64::consts::TAU / len as f64;
+        for start in (0..n).step_by(len) {
+            for k in 0..len / 2 {
+                let (s, c) = (ang * k as f64).sin_cos();
+                let (a, b) = (start + k, start + k + len / 2);
+                let tr = re[b] * c - im[b] * s;
+                let ti = re[b] * s + im[b] * c;
+                re[b] = re[a] - tr;
+                im[b] = im[a] - ti;
+                re[a] += tr;
+                im[a] += ti;
+            }
+        }
+        len <<= 1;
+    }
+}
+
+/// Welch's averaged periodogram: segments of `segment` samples (rounded down to a power of two,
+/// at least 8), Hann window, 50 % overlap, each segment's mean removed, one-sided density scaled so
+/// that Σ density·Δf equals the mean square of the (mean-removed) signal. `fs` is the sampling
+/// rate, Hz. Returns `None` if the signal is shorter than one segment.
+pub fn welch_psd(x: &[f64], fs: f64, segment: usize) -> Option<Psd> {
+    let mut n = 8usize;
+    while n * 2 <= segment {
+        n *= 2;
+    }
+    if x.len() < n || fs <= 0.0 {
+        return None;
+    }
+    let w: Vec<f64> = (0..n)
+        .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n as f64).cos())
+        .collect();
+    let u: f64 = w.iter().map(|v| v * v).sum();
+    let hop = n / 2;
+    let mut acc = vec![0.0; n / 2 + 1];
+    let mut count = 0;
+    let mut start = 0;
+    let mut re = vec![0.0; n];
+    let mut im = vec![0.0; n];
+    while start + n <= x.len() {
+        let seg = &x[start..start + n];
+        let mean = seg.iter().sum::<f64>() / n as f64;
+        for i in 0..n {
+            re[i] = (seg[i] - mean) * w[i];
+            im[i] = 0.0;
+        }
+        fft_in_place(&mut re, &mut im);
+        for (k, a) in acc.iter_mut().enumerate() {
+            let p = re[k] * re[k] + im[k] * im[k];
+            let one_sided = if k == 0 || k == n / 2 { 1.0 } else { 2.0 };
+            *a += one_sided * p / (fs * u);
+        }
+        count += 1;
+        start += hop;
+    }
+    Some(Psd {
+        freq: (0..=n / 2).map(|k| k as f64 * fs / n as f64).collect(),
+        density: acc.into_iter().map(|a| a / count as f64).collect(),
+        segments: count,
+    })
+}
+
+/// Standard conditions of the scfm figures: 101.325 kPa and 20 °C (68 °F), dry air, density
+/// P/(R T) = 1.204 kg/m³. (The thesis converts weight flow with a standard density `Ro` read from
+/// its unprinted data file; 14.7 psia and 68–70 °F is the usual US practice.)
+pub const STANDARD_TEMPERATURE: f64 = 293.15;
+
+/// Density of air at the standard conditions, kg/m³.
+pub fn standard_density() -> f64 {
+    P_ATM / (Gas::default().r * STANDARD_TEMPERATURE)
+}
+
+/// Volume flow in standard cubic feet per minute of a mass flow `m_dot`, kg/s.
+pub fn scfm(m_dot: f64) -> f64 {
+    m_dot / standard_density() / units::FT3 * 60.0
+}
+
+/// Compressor power bounds, W, to deliver `m_dot` (kg/s) from inlet `p_in`, `t_in` to `p_out`:
+/// (isothermal eq 2.4.13, isentropic eq 2.4.14). Specific work times mass flow.
+pub fn compressor_power(gas: &Gas, m_dot: f64, p_in: f64, t_in: f64, p_out: f64) -> (f64, f64) {
+    let ratio = p_out / p_in;
+    let iso = gas.r * t_in * ratio.ln();
+    let k = gas.k;
+    let isen = k / (k - 1.0) * gas.r * t_in * (ratio.powf((k - 1.0) / k) - 1.0);
+    (m_dot * iso, m_dot * isen)
+}
+
+/// The figures of one run in the thesis's units (Tables 4.1, 5.1).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// rms carbody lateral acceleration, g.
+    pub rms_accel_g: f64,
+    /// Peak carbody lateral acceleration, g.
+    pub peak_accel_g: f64,
+    /// rms stroke, in.
+    pub rms_stroke_in: f64,
+    /// Peak stroke, in.
+    pub peak_stroke_in: f64,
+    /// Average air drawn from the supply per truck (one half-carbody model), scfm.
+    pub air_flow_scfm: Option<f64>,
+    /// Compressor power per truck (isothermal, isentropic), hp.
+    pub power_hp_per_truck: Option<(f64, f64)>,
+    /// Compressor power per car (two trucks), hp.
+    pub power_hp_per_car: Option<(f64, f64)>,
+    /// Samples in the measurement window.
+    pub samples: usize,
+}
+
+/// Index range of the trace inside the measurement window.
+pub fn window_range(result: &SimResult) -> std::ops::Range<usize> {
+    let t = &result.trace.t;
+    let tol = 1e-9;
+    let a = t.partition_point(|&v| v < result.window.0 - tol);
+    a..t.len()
+}
+
+/// Summarise a run. With `hardware`, the compressor takes air in at the exhaust (ambient)
+/// pressure and the supply temperature and delivers it at the supply pressure.
+pub fn summarize(result: &SimResult, hardware: Option<&CylinderPair>) -> Summary {
+    let r = window_range(result);
+    let tr = &result.trace;
+    let acc = &tr.accel[r.clone()];
+    let st = &tr.stroke[r.clone()];
+    let span = result.window.1 - result.window.0;
+    let (flow, hp_t) = match hardware {
+        Some(h) => {
+            let m_dot = result.supply_mass / span;
+            let (a, b) = compressor_power(&h.gas, m_dot, h.p_exhaust, h.t_supply, h.p_supply);
+            (Some(scfm(m_dot)), Some((a / units::HP, b / units::HP)))
+        }
+        None => (None, None),
+    };
+    Summary {
+        rms_accel_g: rms(acc) / G0,
+        peak_accel_g: peak(acc) / G0,
+        rms_stroke_in: rms(st) / units::IN,
+        peak_stroke_in: peak(st) / units::IN,
+        air_flow_scfm: flow,
+        power_hp_per_truck: hp_t,
+        power_hp_per_car: hp_t.map(|(a, b)| (2.0 * a, 2.0 * b)),
+        samples: acc.len(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn psd_integrates_to_mean_square() {
+        // A sine at a bin centre: Σ PSD Δf equals its mean square A²/2 (Parseval with the
+        // Hann window's power normalisation), to rounding.
+        let fs = 100.0;
+        let n = 4096;
+        let x: Vec<f64> = (0..n)
+            .map(|i| 2.0 * (std::f64::consts::TAU * 3.125 * i as f64 / fs).sin())
+            .collect();
+        let p = welch_psd(&x, fs, 1024).unwrap();
+        let df = p.freq[1];
+        let total: f64 = p.density.iter().sum::<f64>() * df;
+        assert!((total - 2.0).abs() < 1e-3, "{total}");
+        assert_eq!(p.segments, 7);
+    }
+
+    #[test]
+    fn thesis_power_per_scfm_is_per_car() {
+        // 32.85 scfm/truck (Sec 4.2) → our bounds for one truck, doubled for the car, against
+        // the thesis's 9.5–13.3 hp/car; standard conditions differ (unprinted Ro), so 5 %.
+        let gas = Gas::default();
+        let m_dot = 32.85 * units::FT3 / 60.0 * standard_density();
+        let (a, b) = compressor_power(
+            &gas,
+            m_dot,
+            P_ATM,
+            530.0 * units::RANKINE,
+            units::psig(130.0),
+        );
+        let (a, b) = (2.0 * a / units::HP, 2.0 * b / units::HP);
+        assert!((a - 9.5).abs() / 9.5 < 0.05, "isothermal {a} hp/car");
+        assert!((b - 13.3).abs() / 13.3 < 0.05, "isentropic {b} hp/car");
+    }
+}

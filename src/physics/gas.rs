@@ -75,7 +75,10 @@ impl Gas {
         if r < self.critical_ratio() {
             k.sqrt() * (2.0 / (k + 1.0)).powf((k + 1.0) / (2.0 * (k - 1.0)))
         } else {
-            let s = r.powf(2.0 / k) - r.powf((k + 1.0) / k);
+            // r^(2/k) − r^((k+1)/k) = q² − r·q with q = r^(1/k): one power instead of two
+            // (the simulator's inner loop calls this several times per step).
+            let q = r.powf(1.0 / k);
+            let s = q * q - r * q;
             (2.0 * k / (k - 1.0) * s.max(0.0)).sqrt()
         }
     }

@@ -1,4 +1,6 @@
 //! Physics: the single home of each equation — bodies and small-angle kinematics, suspension
 //! elements, wheel–rail creep, gas flow, pneumatic and hydraulic actuators — each with its
 //! linearisation next to its nonlinear form.
+pub mod cylinder;
 pub mod gas;
+pub mod valve;

@@ -1,2 +1,3 @@
 //! Reports: gain files, tables, plots — every file written atomically.
 pub mod atomic;
+pub mod sim_plots;

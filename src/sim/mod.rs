@@ -1,1 +1,22 @@
-//! (module under construction: see the issues)
+//! Nonlinear time simulation of the thesis's 1-DOF lateral half-carbody with its actuators and
+//! controllers (thesis Ch. 2, SYS/VALVE/FLOW/SEMI listings):
+//!
+//! - [`engine`]: plant, controllers (passive, ideal active, on-off pneumatic, ideal semi-active),
+//!   event-aligned RK4;
+//! - [`disturbance`]: Cho's 9-sine truck displacement and its documented family;
+//! - [`fit`]: the fit of that family to the passive row of Table 4.1;
+//! - [`linear`]: the exact frequency response used as the simulator's reference;
+//! - [`case`]: case and disturbance files;
+//! - [`sweep`]: parametric studies with the tuning optimiser (Figs 4.3.1–4.3.4);
+//! - [`step_test`]: the blocked-actuator filling/exhausting tests of Sec 3.4.
+pub mod case;
+pub mod disturbance;
+pub mod engine;
+pub mod fit;
+pub mod linear;
+
+pub use case::{load_case, Case};
+pub use disturbance::{NineSine, NineSineFamily, TruckMotion};
+pub use engine::{
+    simulate, Body, Controller, OnOffParams, Plant, SimError, SimResult, SimSettings, Trace,
+};

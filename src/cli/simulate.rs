@@ -1,0 +1,124 @@
+//! `skyhook simulate CASE [--json] [--out DIR]` — one nonlinear run of a thesis case: metrics on
+//! stdout (a table, or JSON with `--json`), trace CSV and plots under `out/<case-name>/`.
+use crate::metrics;
+use crate::physics::gas::{units, G0};
+use crate::report::atomic::write_atomic_str;
+use anyhow::Context;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `skyhook simulate`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Case file (models/cases/*.json).
+    pub case: PathBuf,
+    /// Print the metrics as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Output directory (default `out/<case-name>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Do not write plots and trace (metrics only).
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// Welch segment used for every PSD: 8192 samples at the 1 ms record interval (8.2 s, 0.12 Hz
+/// resolution; two 50 %-overlapped... segments fit a 20 s window four times).
+pub const PSD_SEGMENT: usize = 8192;
+
+/// Run `skyhook simulate`.
+pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+    let case = crate::sim::load_case(&a.case)?;
+    let result = crate::sim::simulate(&case.plant, &case.settings)
+        .with_context(|| format!("simulating {}", a.case.display()))?;
+    let summary = metrics::summarize(&result, case.plant.hardware.as_ref());
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&case.name));
+    if !a.no_plots {
+        let r = metrics::window_range(&result);
+        let fs = 1.0 / case.settings.record_interval;
+        let acc_g: Vec<f64> = result.trace.accel[r.clone()]
+            .iter()
+            .map(|v| v / G0)
+            .collect();
+        let psd = metrics::welch_psd(&acc_g, fs, PSD_SEGMENT);
+        // passive reference for the PSD comparison (thesis Figs 4.2.5-4.2.7)
+        let mut passive_plant = case.plant.clone();
+        passive_plant.controller = crate::sim::Controller::Passive;
+        passive_plant.hardware = None;
+        let passive = crate::sim::simulate(&passive_plant, &case.settings)?;
+        let pr = metrics::window_range(&passive);
+        let pacc: Vec<f64> = passive.trace.accel[pr].iter().map(|v| v / G0).collect();
+        let ppsd = metrics::welch_psd(&pacc, fs, PSD_SEGMENT);
+        crate::report::sim_plots::case_plots(
+            &out,
+            &case.name,
+            &result,
+            psd.as_ref(),
+            ppsd.as_ref(),
+        )
+        .with_context(|| format!("writing plots under {}", out.display()))?;
+        // trace CSV
+        let tr = &result.trace;
+        let mut csv =
+            String::from("t_s,yt_m,yc_m,accel_m_s2,stroke_m,force_n,desired_n,pa_pa,pb_pa\n");
+        for i in 0..tr.t.len() {
+            csv.push_str(&format!(
+                "{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+                tr.t[i],
+                tr.yt[i],
+                tr.yc[i],
+                tr.accel[i],
+                tr.stroke[i],
+                tr.force[i],
+                tr.desired[i],
+                tr.pa[i],
+                tr.pb[i]
+            ));
+        }
+        write_atomic_str(&out.join("trace.csv"), &csv)?;
+    }
+    let json = serde_json::json!({
+        "case": case.name,
+        "file": a.case.display().to_string(),
+        "window_s": [result.window.0, result.window.1],
+        "steps": result.steps,
+        "valve_transitions": result.valve_transitions,
+        "metrics": summary,
+    });
+    if !a.no_plots {
+        write_atomic_str(&out.join("metrics.json"), &format!("{:#}\n", json))?;
+    }
+    if a.json {
+        println!("{:#}", json);
+    } else {
+        println!("{} ({})", case.name, a.case.display());
+        println!(
+            "  window            {:.1}-{:.1} s",
+            result.window.0, result.window.1
+        );
+        println!("  rms acceleration  {:.4} g", summary.rms_accel_g);
+        println!("  peak acceleration {:.4} g", summary.peak_accel_g);
+        println!(
+            "  rms stroke        {:.4} in ({:.2} mm)",
+            summary.rms_stroke_in,
+            summary.rms_stroke_in * units::IN * 1e3
+        );
+        println!("  peak stroke       {:.4} in", summary.peak_stroke_in);
+        if let (Some(f), Some((lo, hi))) = (summary.air_flow_scfm, summary.power_hp_per_car) {
+            println!("  air flow          {:.2} scfm/truck", f);
+            println!(
+                "  compressor power  {:.1}-{:.1} hp/car (isothermal-isentropic; 2 trucks)",
+                lo, hi
+            );
+            println!("  valve transitions {}", result.valve_transitions);
+        }
+        if !a.no_plots {
+            println!("  output            {}", out.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
