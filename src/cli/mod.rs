@@ -8,6 +8,7 @@ use std::process::ExitCode;
 pub mod fit_disturbance;
 pub mod model;
 pub mod simulate;
+pub mod sweep;
 
 /// skyhook — design optimal active-suspension controllers for railway vehicles and prove them.
 #[derive(Parser, Debug)]
@@ -27,6 +28,8 @@ pub enum Command {
     Simulate(simulate::Args),
     /// Fit the 9-sine truck input to the thesis's passive figures (Table 4.1).
     FitDisturbance(fit_disturbance::Args),
+    /// Parametric studies of the pneumatic hardware with optimised tuning (thesis Sec 4.3).
+    Sweep(sweep::Args),
 }
 
 /// Run one parsed command line.
@@ -35,5 +38,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Model(a) => model::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::FitDisturbance(a) => fit_disturbance::run(a),
+        Command::Sweep(a) => sweep::run(a),
     }
 }
