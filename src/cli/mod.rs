@@ -30,6 +30,8 @@ pub enum Command {
     FitDisturbance(fit_disturbance::Args),
     /// Parametric studies of the pneumatic hardware with optimised tuning (thesis Sec 4.3).
     Sweep(sweep::Args),
+    /// The blocked-actuator filling/exhausting step tests of thesis Sec 3.4.
+    StepTest(simulate::StepArgs),
 }
 
 /// Run one parsed command line.
@@ -39,5 +41,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Simulate(a) => simulate::run(a),
         Command::FitDisturbance(a) => fit_disturbance::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::StepTest(a) => simulate::run_step_test(a),
     }
 }

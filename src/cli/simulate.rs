@@ -122,3 +122,65 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// Arguments of `skyhook step-test`.
+#[derive(clap::Args, Debug)]
+pub struct StepArgs {
+    /// Output directory.
+    #[arg(long, default_value = "out/step-test")]
+    pub out: PathBuf,
+    /// Polytropic exponent (the thesis matched its tests with 1, isothermal).
+    #[arg(long, default_value_t = 1.0)]
+    pub n: f64,
+}
+
+/// Run `skyhook step-test`: the Sec 3.4 filling and exhausting tests at 80, 100, 120 psig.
+pub fn run_step_test(a: StepArgs) -> anyhow::Result<ExitCode> {
+    use crate::report::sim_plots::{write_chart, Chart, Series};
+    use crate::sim::step_test::{step_response, StepTest};
+    if !(1.0..=1.4).contains(&a.n) {
+        anyhow::bail!("--n {} outside [1, 1.4]", a.n);
+    }
+    let mut csv = String::from("test,supply_psig,t_s,p_psig\n");
+    for filling in [true, false] {
+        let name = if filling { "filling" } else { "exhausting" };
+        let mut series = vec![];
+        for psig in [80.0, 100.0, 120.0] {
+            let mut st = StepTest::thesis(psig, filling);
+            st.n = a.n;
+            let tr = step_response(&st);
+            for (t, p) in tr.iter().step_by(10) {
+                csv.push_str(&format!("{name},{psig},{t:.4},{p:.3}\n"));
+            }
+            // time to 90 % of the final change
+            let (p0, p1) = if filling { (0.0, psig) } else { (psig, 0.0) };
+            let t90 = tr
+                .iter()
+                .find(|(_, p)| (p - p0).abs() >= 0.9 * (p1 - p0).abs())
+                .map(|x| x.0);
+            println!(
+                "{name:10} {psig:5.0} psig: 90 % of the change at {}",
+                t90.map(|t| format!("{:.3} s", t)).unwrap_or("> end".into())
+            );
+            series.push(Series {
+                label: format!("{psig:.0} psig"),
+                points: tr,
+            });
+        }
+        write_chart(
+            &a.out.join(name),
+            &Chart {
+                title: format!(
+                    "Open-loop {name} step response (thesis Sec 3.4), 0.06 in², n = {}",
+                    a.n
+                ),
+                x_label: "time, s".into(),
+                y_label: "chamber pressure, psig".into(),
+                series,
+            },
+        )?;
+    }
+    write_atomic_str(&a.out.join("step-test.csv"), &csv)?;
+    println!("output {}", a.out.display());
+    Ok(ExitCode::SUCCESS)
+}

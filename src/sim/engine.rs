@@ -155,6 +155,8 @@ pub struct SimResult {
     pub steps: u64,
     /// Valve transitions (opening or closing) that took effect.
     pub valve_transitions: u64,
+    /// Every valve transition: (time s, valve index, opened), in time order.
+    pub valve_log: Vec<(f64, usize, bool)>,
     /// Smallest and largest chamber pressure seen at any step end, Pa (NaN if no chambers).
     pub pressure_range: (f64, f64),
 }
@@ -320,6 +322,7 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
     let mut fd_last = 0.0;
     let mut steps = 0u64;
     let mut transitions = 0u64;
+    let mut log: Vec<(f64, usize, bool)> = Vec::new();
     let mut locked = false;
     let mut m_window_start: Option<f64> = None;
     let mut prange = (f64::INFINITY, f64::NEG_INFINITY);
@@ -327,11 +330,12 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
 
     loop {
         // 1. valve transitions due now
-        for v in valves_.iter_mut() {
+        for (iv, v) in valves_.iter_mut().enumerate() {
             let was = v.is_open();
             v.update(t, tol);
             if v.is_open() != was {
                 transitions += 1;
+                log.push((t, iv, v.is_open()));
             }
         }
         let mode_now = |valves_: &[Valve; 4], locked: bool| {
@@ -361,12 +365,13 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
                     [false; 4]
                 };
                 debug_assert_eq!(valves::SUPPLY_A, 0);
-                for (v, c) in valves_.iter_mut().zip(cmd) {
+                for (iv, (v, c)) in valves_.iter_mut().zip(cmd).enumerate() {
                     v.command(t, c);
                     let was = v.is_open();
                     v.update(t, tol); // a zero delay acts at once
                     if v.is_open() != was {
                         transitions += 1;
+                        log.push((t, iv, v.is_open()));
                     }
                 }
                 k_ctl += 1;
@@ -474,6 +479,7 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
         window: (transient, duration),
         steps,
         valve_transitions: transitions,
+        valve_log: log,
         pressure_range: if hw.is_some() {
             prange
         } else {

@@ -14,6 +14,7 @@ pub mod disturbance;
 pub mod engine;
 pub mod fit;
 pub mod linear;
+pub mod step_test;
 pub mod sweep;
 
 pub use case::{load_case, Case};
