@@ -56,3 +56,8 @@ fn pneumatic_active_converges() {
 fn semi_active_converges() {
     check("models/cases/semi-active-1000.json", 0.01);
 }
+
+#[test]
+fn semi_active_lock_up_converges() {
+    check("models/cases/semi-active-1000-lockup.json", 0.01);
+}
