@@ -10,33 +10,77 @@ fn skyhook() -> Command {
 fn simulate_prints_json_and_writes_plots() {
     let dir = tempfile::tempdir().unwrap();
     let out = skyhook()
-        .args(["simulate", "models/cases/active-baseline.json", "--json", "--out"])
+        .args([
+            "simulate",
+            "models/cases/active-baseline.json",
+            "--json",
+            "--out",
+        ])
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let m = &v["metrics"];
-    for key in ["rms_accel_g", "rms_stroke_in", "peak_accel_g", "peak_stroke_in", "air_flow_scfm"] {
-        assert!(m[key].as_f64().is_some_and(|x| x.is_finite() && x > 0.0), "{key}: {}", m[key]);
+    for key in [
+        "rms_accel_g",
+        "rms_stroke_in",
+        "peak_accel_g",
+        "peak_stroke_in",
+        "air_flow_scfm",
+    ] {
+        assert!(
+            m[key].as_f64().is_some_and(|x| x.is_finite() && x > 0.0),
+            "{key}: {}",
+            m[key]
+        );
     }
-    for f in ["acceleration.svg", "acceleration.png", "psd.svg", "psd.png", "stroke.svg", "force.png", "trace.csv", "metrics.json"] {
+    for f in [
+        "acceleration.svg",
+        "acceleration.png",
+        "psd.svg",
+        "psd.png",
+        "stroke.svg",
+        "force.png",
+        "trace.csv",
+        "metrics.json",
+    ] {
         assert!(dir.path().join(f).is_file(), "{f} missing");
     }
 }
 
 fn bad_case(mutate: impl Fn(&mut serde_json::Value), expect: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string("models/cases/active-baseline.json").unwrap()).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string("models/cases/active-baseline.json").unwrap(),
+    )
+    .unwrap();
     let cases = std::fs::canonicalize("models/cases").unwrap();
-    v["vehicle"] = cases.join("../amcoach-lateral.json").display().to_string().into();
-    v["disturbance"] = cases.join("thesis-disturbance.json").display().to_string().into();
+    v["vehicle"] = cases
+        .join("../amcoach-lateral.json")
+        .display()
+        .to_string()
+        .into();
+    v["disturbance"] = cases
+        .join("thesis-disturbance.json")
+        .display()
+        .to_string()
+        .into();
     mutate(&mut v);
     let file = dir.path().join("bad.json");
     std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
     let outdir = dir.path().join("out");
-    let out = skyhook().arg("simulate").arg(&file).arg("--out").arg(&outdir).output().unwrap();
+    let out = skyhook()
+        .arg("simulate")
+        .arg(&file)
+        .arg("--out")
+        .arg(&outdir)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.json"), "file not named: {err}");
@@ -48,12 +92,18 @@ fn bad_case(mutate: impl Fn(&mut serde_json::Value), expect: &[&str]) {
 
 #[test]
 fn rejects_negative_step() {
-    bad_case(|v| v["run"]["step"]["value"] = (-1.0).into(), &["run.step.value", "-1"]);
+    bad_case(
+        |v| v["run"]["step"]["value"] = (-1.0).into(),
+        &["run.step.value", "-1"],
+    );
 }
 
 #[test]
 fn rejects_wrong_unit() {
-    bad_case(|v| v["controller"]["k1"]["unit"] = "lbf*s^2/in".into(), &["controller.k1.unit", "lbf*s^2/in"]);
+    bad_case(
+        |v| v["controller"]["k1"]["unit"] = "lbf*s^2/in".into(),
+        &["controller.k1.unit", "lbf*s^2/in"],
+    );
 }
 
 #[test]
@@ -63,20 +113,37 @@ fn rejects_unknown_field() {
 
 #[test]
 fn rejects_unknown_controller() {
-    bad_case(|v| v["controller"]["kind"] = "pid".into(), &["controller", "pid"]);
+    bad_case(
+        |v| v["controller"]["kind"] = "pid".into(),
+        &["controller", "pid"],
+    );
 }
 
 #[test]
 fn rejects_on_off_without_hardware() {
-    bad_case(|v| { v.as_object_mut().unwrap().remove("hardware"); }, &["hardware"]);
+    bad_case(
+        |v| {
+            v.as_object_mut().unwrap().remove("hardware");
+        },
+        &["hardware"],
+    );
 }
 
 #[test]
 fn step_test_writes_plots() {
     let dir = tempfile::tempdir().unwrap();
-    let out = skyhook().args(["step-test", "--out"]).arg(dir.path()).output().unwrap();
+    let out = skyhook()
+        .args(["step-test", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
     assert!(out.status.success());
-    for f in ["filling.svg", "filling.png", "exhausting.svg", "step-test.csv"] {
+    for f in [
+        "filling.svg",
+        "filling.png",
+        "exhausting.svg",
+        "step-test.csv",
+    ] {
         assert!(dir.path().join(f).is_file(), "{f} missing");
     }
 }
@@ -86,11 +153,24 @@ fn sweep_one_study_runs() {
     // a small budget: the command's plumbing, not the optimum
     let dir = tempfile::tempdir().unwrap();
     let out = skyhook()
-        .args(["sweep", "models/cases/active-baseline.json", "--study", "orifice-area", "--evaluations", "8", "--json", "--out"])
+        .args([
+            "sweep",
+            "models/cases/active-baseline.json",
+            "--study",
+            "orifice-area",
+            "--evaluations",
+            "8",
+            "--json",
+            "--out",
+        ])
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let pts = v["studies"][0]["points"].as_array().unwrap();
     assert_eq!(pts.len(), 5);

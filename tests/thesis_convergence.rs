@@ -1,8 +1,9 @@
 //! Step-size convergence: halving the RK4 step changes the rms figures by less than a stated
 //! tolerance.
 //!
-//! - Linear cases (passive, ideal active): RK4's global error scales as h⁴; at 0.5 ms with
-//!   ω_max ≈ 25 rad/s, (ω h)⁴ ≈ 2e-8, so 1e-6 relative is a generous bound.
+//! - Linear cases (passive, ideal active): RK4's global error scales as h⁴; with
+//!   ω_max ≈ 25 rad/s, (ω h)⁴ ≈ 4e-7 at the cases' 1 ms, and the error constant of RK4 is
+//!   ~1/120, so 1e-6 relative between h and h/2 is a bound with margin.
 //! - On-off pneumatic case: the switching instants are aligned to the controller samples and
 //!   valve events, independent of h (tests/thesis_valve.rs), but the bang-bang decisions amplify
 //!   O(h⁴) differences in the state into different switching sequences after a while (the
@@ -28,8 +29,18 @@ fn check(file: &str, tol: f64) {
     let b = figures(file, h / 2.0);
     let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
     eprintln!("{file}: h {a:?}, h/2 {b:?}");
-    assert!(rel(a.0, b.0) < tol, "{file}: rms accel {} vs {} (tol {tol})", a.0, b.0);
-    assert!(rel(a.1, b.1) < tol, "{file}: rms stroke {} vs {} (tol {tol})", a.1, b.1);
+    assert!(
+        rel(a.0, b.0) < tol,
+        "{file}: rms accel {} vs {} (tol {tol})",
+        a.0,
+        b.0
+    );
+    assert!(
+        rel(a.1, b.1) < tol,
+        "{file}: rms stroke {} vs {} (tol {tol})",
+        a.1,
+        b.1
+    );
     if let (Some(x), Some(y)) = (a.2, b.2) {
         // air flow: integrated supply mass; same statistical argument, 2 % (a sum of positive
         // pulses is more sensitive to the switching sequence than the rms)

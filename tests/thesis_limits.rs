@@ -9,7 +9,10 @@ use skyhook::sim::{load_case, simulate};
 /// (Flow alone never drives a chamber outside [P_e, P_s]; motion compresses or expands it.)
 #[test]
 fn chamber_pressure_within_supply_and_exhaust_bounds() {
-    for file in ["models/cases/active-baseline.json", "models/cases/active-modified.json"] {
+    for file in [
+        "models/cases/active-baseline.json",
+        "models/cases/active-modified.json",
+    ] {
         let case = load_case(file).unwrap();
         let hw = case.plant.hardware.unwrap();
         let r = simulate(&case.plant, &case.settings).unwrap();
@@ -48,8 +51,15 @@ fn step_tests_reach_supply_and_exhaust() {
         let fill = step_response(&StepTest::thesis(psig, true));
         let exh = step_response(&StepTest::thesis(psig, false));
         // nothing before the 22 ms opening delay (Fig 3.4.1)
-        for (t, p) in fill.iter().chain(exh.iter().map(|x| x)).filter(|x| x.0 < 0.022 - 1e-9) {
-            assert!(p.abs() < 1e-9 || (p - psig).abs() < 1e-9, "moved at {t}: {p}");
+        for (t, p) in fill
+            .iter()
+            .chain(exh.iter().map(|x| x))
+            .filter(|x| x.0 < 0.022 - 1e-9)
+        {
+            assert!(
+                p.abs() < 1e-9 || (p - psig).abs() < 1e-9,
+                "moved at {t}: {p}"
+            );
         }
         let pf = fill.last().unwrap().1;
         let pe = exh.last().unwrap().1;

@@ -10,7 +10,7 @@
 //! for 20 s: the sines are only a factor 2^(3/8) apart), so a second, tight comparison is made
 //! against the steady-state response y_ss(t) = Σ Im(H(jωᵢ) Aᵢ e^{j(ωᵢt+φᵢ)}) sampled at the same
 //! window instants — the same prediction with the leakage computed exactly — where only the
-//! transient and the RK4 error (O((ωh)⁴) ≈ 1e-9 at 0.5 ms; allowed 1e-6) remain.
+//! transient and the RK4 error (O((ωh)⁴) ≈ 4e-7 at 1 ms with ω = 25 rad/s, times a small constant; allowed 1e-6) remain.
 use skyhook::metrics;
 use skyhook::sim::linear::{ideal_active_response, norm2};
 use skyhook::sim::{load_case, simulate, Case, Controller};

@@ -32,7 +32,10 @@ fn figures(case: &Case) -> Vec<Summary> {
                     .family
             };
             c.plant.disturbance = fam.build();
-            summarize(&simulate(&c.plant, &c.settings).unwrap(), c.plant.hardware.as_ref())
+            summarize(
+                &simulate(&c.plant, &c.settings).unwrap(),
+                c.plant.hardware.as_ref(),
+            )
         })
         .collect()
 }
@@ -67,7 +70,17 @@ fn run(rows: &[Row]) -> Vec<(String, f64, f64, f64, bool, f64, f64, f64, bool)> 
             case.name, r.accel.0, a[1], alo, ahi, if aok { "REPRODUCED" } else { "GAP" },
             r.stroke.0, s[1], slo, shi, if sok { "REPRODUCED" } else { "GAP" }
         );
-        out.push((case.name.clone(), r.accel.0, a[1], alo, aok, r.stroke.0, s[1], slo, sok));
+        out.push((
+            case.name.clone(),
+            r.accel.0,
+            a[1],
+            alo,
+            aok,
+            r.stroke.0,
+            s[1],
+            slo,
+            sok,
+        ));
     }
     out
 }
@@ -76,31 +89,62 @@ fn run(rows: &[Row]) -> Vec<(String, f64, f64, f64, bool, f64, f64, f64, bool)> 
 fn table_4_1() {
     let rows = [
         // Table 4.1 row "Passive": 0.070 g, 0.64 in (fitted)
-        Row { file: "models/cases/passive.json", accel: (0.070, 0.0005), stroke: (0.64, 0.005) },
+        Row {
+            file: "models/cases/passive.json",
+            accel: (0.070, 0.0005),
+            stroke: (0.64, 0.005),
+        },
         // Table 4.1 "Active (baseline parameters)": 0.035 g (text 0.0355 g), 0.45 in (text 0.448 in)
-        Row { file: "models/cases/active-baseline.json", accel: (0.0355, 0.00005), stroke: (0.448, 0.0005) },
+        Row {
+            file: "models/cases/active-baseline.json",
+            accel: (0.0355, 0.00005),
+            stroke: (0.448, 0.0005),
+        },
         // Table 4.1 "Active (modify parameters)": 0.028 g (text 0.0278 g), 0.49 in (text 0.499 in)
-        Row { file: "models/cases/active-modified.json", accel: (0.0278, 0.00005), stroke: (0.499, 0.0005) },
+        Row {
+            file: "models/cases/active-modified.json",
+            accel: (0.0278, 0.00005),
+            stroke: (0.499, 0.0005),
+        },
         // Table 4.1 "Ideal": 0.018 g, 0.49 in (text 0.498 in)
-        Row { file: "models/cases/ideal-active.json", accel: (0.018, 0.0005), stroke: (0.498, 0.0005) },
+        Row {
+            file: "models/cases/ideal-active.json",
+            accel: (0.018, 0.0005),
+            stroke: (0.498, 0.0005),
+        },
     ];
     let r = run(&rows);
     // passive: fitted, must be met to the fit's precision
     assert!((r[0].2 - 0.070).abs() < 1e-4 && (r[0].6 - 0.64).abs() < 1e-3);
     // active rows: rms acceleration reproduced within the disturbance band
-    assert!(r[1].4, "active baseline rms acceleration: thesis 0.0355 g, ours {}", r[1].2);
-    assert!(r[2].4, "active modified rms acceleration: thesis 0.0278 g, ours {}", r[2].2);
+    assert!(
+        r[1].4,
+        "active baseline rms acceleration: thesis 0.0355 g, ours {}",
+        r[1].2
+    );
+    assert!(
+        r[2].4,
+        "active modified rms acceleration: thesis 0.0278 g, ours {}",
+        r[2].2
+    );
     // documented gaps (docs/thesis-results.md): our pneumatic rms strokes are below the thesis's
     // (0.40 vs 0.448 in, 0.44 vs 0.499 in) and our ideal-active acceleration below its 0.018 g.
     for (i, thesis) in [(1, 0.448), (2, 0.499)] {
         if !r[i].8 {
             let ratio = r[i].6 / thesis;
-            assert!((0.75..1.0).contains(&ratio), "{}: stroke ratio {ratio} outside the documented gap", r[i].0);
+            assert!(
+                (0.75..1.0).contains(&ratio),
+                "{}: stroke ratio {ratio} outside the documented gap",
+                r[i].0
+            );
         }
     }
     if !r[3].4 {
         let ratio = r[3].2 / 0.018;
-        assert!((0.6..1.0).contains(&ratio), "ideal: accel ratio {ratio} outside the documented gap");
+        assert!(
+            (0.6..1.0).contains(&ratio),
+            "ideal: accel ratio {ratio} outside the documented gap"
+        );
     }
 }
 
@@ -109,10 +153,26 @@ fn table_5_1() {
     // Table 5.1 (semi-active, zero passive damping): K1 500/1000/1500/2000 lbf·s/in →
     // 0.046/0.041/0.043/0.045 g and 0.49/0.45/0.44/0.45 in.
     let rows = [
-        Row { file: "models/cases/semi-active-500.json", accel: (0.046, 0.0005), stroke: (0.49, 0.005) },
-        Row { file: "models/cases/semi-active-1000.json", accel: (0.041, 0.0005), stroke: (0.45, 0.005) },
-        Row { file: "models/cases/semi-active-1500.json", accel: (0.043, 0.0005), stroke: (0.44, 0.005) },
-        Row { file: "models/cases/semi-active-2000.json", accel: (0.045, 0.0005), stroke: (0.45, 0.005) },
+        Row {
+            file: "models/cases/semi-active-500.json",
+            accel: (0.046, 0.0005),
+            stroke: (0.49, 0.005),
+        },
+        Row {
+            file: "models/cases/semi-active-1000.json",
+            accel: (0.041, 0.0005),
+            stroke: (0.45, 0.005),
+        },
+        Row {
+            file: "models/cases/semi-active-1500.json",
+            accel: (0.043, 0.0005),
+            stroke: (0.44, 0.005),
+        },
+        Row {
+            file: "models/cases/semi-active-2000.json",
+            accel: (0.045, 0.0005),
+            stroke: (0.45, 0.005),
+        },
     ];
     let r = run(&rows);
     // the thesis's trend: rms acceleration falls to a minimum at an intermediate gain then rises
@@ -124,7 +184,11 @@ fn table_5_1() {
     for x in &r {
         if !x.4 {
             let ratio = x.2 / x.1;
-            assert!((0.7..1.0).contains(&ratio), "{}: accel ratio {ratio} outside the documented gap", x.0);
+            assert!(
+                (0.7..1.0).contains(&ratio),
+                "{}: accel ratio {ratio} outside the documented gap",
+                x.0
+            );
         }
     }
 }

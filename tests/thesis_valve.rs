@@ -59,7 +59,11 @@ fn switching_instants_do_not_depend_on_the_step() {
         };
         let hw = case.plant.hardware.unwrap();
         let r = simulate(&case.plant, &case.settings).unwrap();
-        assert!(r.valve_log.len() > 50, "too few transitions: {}", r.valve_log.len());
+        assert!(
+            r.valve_log.len() > 50,
+            "too few transitions: {}",
+            r.valve_log.len()
+        );
         for &(t, _, opened) in &r.valve_log {
             let d = if opened {
                 hw.timing.open_delay
@@ -68,7 +72,10 @@ fn switching_instants_do_not_depend_on_the_step() {
             };
             let k = (t - d) / p.period;
             // 1e-9 periods: floating-point rounding of k·T_c + delay only
-            assert!((k - k.round()).abs() < 1e-6, "step {step}: transition at {t} s is not sample + delay ({k} periods)");
+            assert!(
+                (k - k.round()).abs() < 1e-6,
+                "step {step}: transition at {t} s is not sample + delay ({k} periods)"
+            );
         }
         logs.push(r.valve_log);
     }
@@ -82,7 +89,10 @@ fn switching_instants_do_not_depend_on_the_step() {
         let f = first(l);
         assert_eq!(f.len(), ref_log.len());
         for (a, b) in f.iter().zip(&ref_log) {
-            assert!(a.1 == b.1 && a.2 == b.2 && (a.0 - b.0).abs() < 1e-9, "{a:?} vs {b:?}");
+            assert!(
+                a.1 == b.1 && a.2 == b.2 && (a.0 - b.0).abs() < 1e-9,
+                "{a:?} vs {b:?}"
+            );
         }
     }
 }

@@ -60,7 +60,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         p: sq(f.p, "1", "FIT: passive rms acceleration 0.070 g (Table 4.1), with a0 refitted for each p"),
         seed: f.seed,
         fit: FitRecord {
-            method: "a0 and p: bisection on the frequency-domain rms (sum |H|^2 A^2/2, phase-free); seed: the one of 0..seeds_tried whose simulated passive run (case settings, RK4 0.5 ms) best matches the Sec 4.2 peaks (least squares of relative errors)".into(),
+            method: "a0 and p: bisection on the frequency-domain rms (sum |H|^2 A^2/2, phase-free); seed: the one of 0..seeds_tried whose simulated passive run (the cases' 5 s transient and 25 s duration, RK4 0.5 ms) best matches the Sec 4.2 peaks (least squares of relative errors)".into(),
             target_rms_accel_g: TARGET_RMS_ACCEL_G,
             target_rms_stroke_in: TARGET_RMS_STROKE_IN,
             target_peak_accel_g: TARGET_PEAK_ACCEL_G,

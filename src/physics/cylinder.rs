@@ -103,6 +103,105 @@ impl CylinderPair {
         s_dot: f64,
         open: [bool; 4],
     ) -> ([f64; 2], Flows) {
+        self.rates_with(&self.constants(), pa, pb, s, s_dot, open)
+    }
+
+    /// Constants of [`CylinderPair::rates_with`], computed once per run.
+    pub fn constants(&self) -> CylinderConstants {
+        let fc = self.gas.flow_constants();
+        CylinderConstants {
+            fc,
+            qe: (self.p_exhaust / self.p_supply).powf(fc.inv_k),
+            supply_coef: self.orifice_area * self.p_supply / (self.gas.r * self.t_supply).sqrt(),
+            adiabatic: (self.n - self.gas.k).abs() < 1e-12,
+        }
+    }
+
+    /// [`CylinderPair::rates`] with constants computed once by the caller. The same equations;
+    /// for speed each chamber computes one power q = (P/P_s)^(1/k) and shares it between the
+    /// supply-valve flow (ratio P/P_s), the exhaust-valve flow (ratio P_e/P = (P_e/P_s)/(P/P_s),
+    /// so q_e/q) and, when n = k, the chamber temperature T_s (P/P_s)^((k−1)/k) = T_s (P/P_s)/q.
+    /// Reverse flows (a chamber above supply or below exhaust) take the general formula.
+    #[inline]
+    pub fn rates_with(
+        &self,
+        cc: &CylinderConstants,
+        pa: f64,
+        pb: f64,
+        s: f64,
+        s_dot: f64,
+        open: [bool; 4],
+    ) -> ([f64; 2], Flows) {
+        use valves::*;
+        let g = &self.gas;
+        let fc = &cc.fc;
+        let (va, vb) = self.volumes(s);
+        let ts = self.t_supply;
+        let ae = self.orifice_area;
+        let ps = self.p_supply;
+        let pe = self.p_exhaust;
+        // one chamber: (temperature, supply-valve flow, exhaust-valve flow)
+        let chamber = |p: f64, sup: bool, exh: bool| -> (f64, f64, f64) {
+            if !sup && !exh {
+                return (ts, 0.0, 0.0);
+            }
+            let x = p / ps;
+            let q = if x > 0.0 && x <= 1.0 {
+                x.powf(fc.inv_k)
+            } else {
+                f64::NAN
+            };
+            let t = if self.n == 1.0 {
+                ts
+            } else if cc.adiabatic && q.is_finite() {
+                ts * x / q
+            } else {
+                self.temperature(p)
+            };
+            let w_sup = if !sup {
+                0.0
+            } else if p < ps && q.is_finite() {
+                cc.supply_coef * fc.flow_function_q(x, q)
+            } else {
+                fc.orifice_mass_flow(ae, ps, p, if ps >= p { ts } else { t })
+            };
+            let w_exh = if !exh {
+                0.0
+            } else if p > pe && q.is_finite() {
+                let r = pe / p;
+                ae * p / (g.r * t).sqrt() * fc.flow_function_q(r, cc.qe / q)
+            } else {
+                fc.orifice_mass_flow(ae, p, pe, if p >= pe { t } else { ts })
+            };
+            (t, w_sup, w_exh)
+        };
+        let (ta, wsa, wae) = chamber(pa, open[SUPPLY_A], open[A_EXHAUST]);
+        let (tb, wsb, wbe) = chamber(pb, open[SUPPLY_B], open[B_EXHAUST]);
+        let mut w = [0.0; 4];
+        w[SUPPLY_A] = wsa;
+        w[A_EXHAUST] = wae;
+        w[SUPPLY_B] = wsb;
+        w[B_EXHAUST] = wbe;
+        // the polytropic law (eq 2.4.8) books every flow at the chamber temperature, as the
+        // listing does
+        let ma = w[SUPPLY_A] - w[A_EXHAUST];
+        let mb = w[SUPPLY_B] - w[B_EXHAUST];
+        // V̇_a = −A ṡ, V̇_b = +A ṡ
+        let dpa = g.chamber_pressure_rate(self.n, pa, va, -self.area * s_dot, ma, ta);
+        let dpb = g.chamber_pressure_rate(self.n, pb, vb, self.area * s_dot, mb, tb);
+        ([dpa, dpb], Flows { w })
+    }
+
+    /// Reference form of [`CylinderPair::rates_with`]: every flow by the general orifice law and
+    /// every temperature by its own power (used by tests to check the fast path).
+    pub fn rates_reference(
+        &self,
+        pa: f64,
+        pb: f64,
+        s: f64,
+        s_dot: f64,
+        open: [bool; 4],
+    ) -> ([f64; 2], Flows) {
         use valves::*;
         let g = &self.gas;
         let (va, vb) = self.volumes(s);
@@ -124,15 +223,25 @@ impl CylinderPair {
         w[A_EXHAUST] = flow(open[A_EXHAUST], pa, ta, self.p_exhaust, ts);
         w[SUPPLY_B] = flow(open[SUPPLY_B], self.p_supply, ts, pb, tb);
         w[B_EXHAUST] = flow(open[B_EXHAUST], pb, tb, self.p_exhaust, ts);
-        // Energy carried in: air entering at its upstream temperature; the polytropic law
-        // (eq 2.4.8) books every flow at the chamber temperature, as the listing does.
         let ma = w[SUPPLY_A] - w[A_EXHAUST];
         let mb = w[SUPPLY_B] - w[B_EXHAUST];
-        // V̇_a = −A ṡ, V̇_b = +A ṡ
         let dpa = g.chamber_pressure_rate(self.n, pa, va, -self.area * s_dot, ma, ta);
         let dpb = g.chamber_pressure_rate(self.n, pb, vb, self.area * s_dot, mb, tb);
         ([dpa, dpb], Flows { w })
     }
+}
+
+/// Per-run constants of the cylinder pair's fast right-hand side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CylinderConstants {
+    /// Orifice-law constants.
+    pub fc: crate::physics::gas::FlowConstants,
+    /// (P_e/P_s)^(1/k).
+    pub qe: f64,
+    /// A_e P_s / √(R T_s), kg/s per unit Ψ of the supply valves.
+    pub supply_coef: f64,
+    /// n = k (the temperature shares the flow's power).
+    pub adiabatic: bool,
 }
 
 #[cfg(test)]
@@ -161,6 +270,40 @@ mod tests {
         let (d, f) = c.rates(3e5, 5e5, 0.01, 0.0, [false; 4]);
         assert_eq!(d, [0.0, 0.0]);
         assert_eq!(f.supply(), 0.0);
+    }
+
+    #[test]
+    fn fast_rates_match_reference() {
+        for n in [1.0, 1.2, 1.4] {
+            let mut c = pair();
+            c.n = n;
+            let ps = c.p_supply;
+            for &pa in &[0.9e5, 1.2e5, 3e5, 6e5, 9.9e5, 1.1e6] {
+                for &pb in &[1.0e5, 2e5, 5e5, 9e5] {
+                    for &open in &[
+                        [true, false, false, true],
+                        [false, true, true, false],
+                        [true, true, true, true],
+                    ] {
+                        let (d1, f1) = c.rates(pa, pb, 0.01, 0.05, open);
+                        let (d2, f2) = c.rates_reference(pa, pb, 0.01, 0.05, open);
+                        for i in 0..2 {
+                            // the two forms differ by rounding of equal powers: 1e-12 relative
+                            assert!(
+                                (d1[i] - d2[i]).abs() <= 1e-12 * (d2[i].abs() + ps),
+                                "n {n} pa {pa} pb {pb}: {d1:?} vs {d2:?}"
+                            );
+                        }
+                        for i in 0..4 {
+                            assert!(
+                                (f1.w[i] - f2.w[i]).abs() <= 1e-12 * (f2.w[i].abs() + 1e-6),
+                                "{f1:?} vs {f2:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]

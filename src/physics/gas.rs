@@ -70,16 +70,18 @@ impl Gas {
 
     /// Flow function Ψ(r) for a downstream/upstream pressure ratio 0 ≤ r ≤ 1 (clamped).
     pub fn flow_function(&self, r: f64) -> f64 {
+        self.flow_constants().flow_function(r)
+    }
+
+    /// The constants of the flow law for this gas, computed once (for inner loops).
+    pub fn flow_constants(&self) -> FlowConstants {
         let k = self.k;
-        let r = r.clamp(0.0, 1.0);
-        if r < self.critical_ratio() {
-            k.sqrt() * (2.0 / (k + 1.0)).powf((k + 1.0) / (2.0 * (k - 1.0)))
-        } else {
-            // r^(2/k) − r^((k+1)/k) = q² − r·q with q = r^(1/k): one power instead of two
-            // (the simulator's inner loop calls this several times per step).
-            let q = r.powf(1.0 / k);
-            let s = q * q - r * q;
-            (2.0 * k / (k - 1.0) * s.max(0.0)).sqrt()
+        FlowConstants {
+            critical_ratio: self.critical_ratio(),
+            choked: k.sqrt() * (2.0 / (k + 1.0)).powf((k + 1.0) / (2.0 * (k - 1.0))),
+            inv_k: 1.0 / k,
+            c: 2.0 * k / (k - 1.0),
+            r: self.r,
         }
     }
 
@@ -100,15 +102,7 @@ impl Gas {
     /// the side at `p2` (Pa); the upstream side is whichever pressure is higher, with stagnation
     /// temperature `t_up` (K) of that side. Positive when air flows from 1 to 2.
     pub fn orifice_mass_flow(&self, area: f64, p1: f64, p2: f64, t_up: f64) -> f64 {
-        if area <= 0.0 || p1 == p2 {
-            return 0.0;
-        }
-        let (pu, pd, sign) = if p1 > p2 {
-            (p1, p2, 1.0)
-        } else {
-            (p2, p1, -1.0)
-        };
-        sign * area * pu / (self.r * t_up).sqrt() * self.flow_function(pd / pu)
+        self.flow_constants().orifice_mass_flow(area, p1, p2, t_up)
     }
 
     /// Temperature of chamber air under the polytropic law T = T_s (P/P_s)^((n−1)/n).
@@ -132,6 +126,64 @@ impl Gas {
         t: f64,
     ) -> f64 {
         n / v * (self.r * t * m_dot - p * v_dot)
+    }
+}
+
+/// The orifice-flow law with its constants precomputed (the same equations as
+/// [`Gas::flow_function`] and [`Gas::orifice_mass_flow`], which delegate here).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowConstants {
+    /// r* = (2/(k+1))^(k/(k−1)).
+    pub critical_ratio: f64,
+    /// Ψ on the choked branch, √k (2/(k+1))^((k+1)/(2(k−1))).
+    pub choked: f64,
+    /// 1/k.
+    pub inv_k: f64,
+    /// 2k/(k−1).
+    pub c: f64,
+    /// Gas constant R, J/(kg·K).
+    pub r: f64,
+}
+
+impl FlowConstants {
+    /// Flow function Ψ(r), r clamped to [0, 1].
+    #[inline]
+    pub fn flow_function(&self, r: f64) -> f64 {
+        let r = r.clamp(0.0, 1.0);
+        if r < self.critical_ratio {
+            self.choked
+        } else {
+            // r^(2/k) − r^((k+1)/k) = q² − r·q with q = r^(1/k): one power instead of two
+            let q = r.powf(self.inv_k);
+            let s = q * q - r * q;
+            (self.c * s.max(0.0)).sqrt()
+        }
+    }
+
+    /// Ψ(r) for 0 ≤ r ≤ 1 when the caller already has q = r^(1/k) (a chamber model can share one
+    /// power between its temperature and its two valves' flows).
+    #[inline]
+    pub fn flow_function_q(&self, r: f64, q: f64) -> f64 {
+        if r < self.critical_ratio {
+            self.choked
+        } else {
+            let s = q * q - r * q;
+            (self.c * s.max(0.0)).sqrt()
+        }
+    }
+
+    /// Mass flow, kg/s, as [`Gas::orifice_mass_flow`].
+    #[inline]
+    pub fn orifice_mass_flow(&self, area: f64, p1: f64, p2: f64, t_up: f64) -> f64 {
+        if area <= 0.0 || p1 == p2 {
+            return 0.0;
+        }
+        let (pu, pd, sign) = if p1 > p2 {
+            (p1, p2, 1.0)
+        } else {
+            (p2, p1, -1.0)
+        };
+        sign * area * pu / (self.r * t_up).sqrt() * self.flow_function(pd / pu)
     }
 }
 

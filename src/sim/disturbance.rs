@@ -87,3 +87,131 @@ impl NineSine {
         m
     }
 }
+
+/// Evaluates a [`NineSine`] along an integration by rotating its phasors instead of calling
+/// `sin_cos` at every stage: exact `sin_cos` at a resynchronisation, then rotations by the cached
+/// half-step angle. Resynchronised whenever the step starts at another time than the cursor's or
+/// the half step changes, and every [`DisturbanceCursor::RESYNC`] steps, so rounding cannot
+/// accumulate (each rotation adds ~1e-16 relative).
+#[derive(Clone, Debug)]
+pub struct DisturbanceCursor<'a> {
+    d: &'a NineSine,
+    t: f64,
+    s: [f64; 9],
+    c: [f64; 9],
+    half: f64,
+    rs: [f64; 9],
+    rc: [f64; 9],
+    aw: [f64; 9],
+    aw2: [f64; 9],
+    count: u32,
+}
+
+impl<'a> DisturbanceCursor<'a> {
+    /// Steps between exact resynchronisations.
+    pub const RESYNC: u32 = 256;
+
+    /// A cursor at time `t`.
+    pub fn new(d: &'a NineSine, t: f64) -> Self {
+        let mut c = DisturbanceCursor {
+            d,
+            t,
+            s: [0.0; 9],
+            c: [0.0; 9],
+            half: f64::NAN,
+            rs: [0.0; 9],
+            rc: [0.0; 9],
+            aw: std::array::from_fn(|i| d.amplitude[i] * d.omega[i]),
+            aw2: std::array::from_fn(|i| d.amplitude[i] * d.omega[i] * d.omega[i]),
+            count: 0,
+        };
+        c.sync(t);
+        c
+    }
+
+    fn sync(&mut self, t: f64) {
+        for i in 0..9 {
+            let (s, c) = (self.d.omega[i] * t + self.d.phase[i]).sin_cos();
+            self.s[i] = s;
+            self.c[i] = c;
+        }
+        self.t = t;
+        self.count = 0;
+    }
+
+    fn motion(&self, s: &[f64; 9], c: &[f64; 9]) -> TruckMotion {
+        let mut m = TruckMotion::default();
+        for i in 0..9 {
+            m.y += self.d.amplitude[i] * s[i];
+            m.v += self.aw[i] * c[i];
+            m.a -= self.aw2[i] * s[i];
+        }
+        m
+    }
+
+    /// Motion at `t0 + h/2` and at `t1` (= t0 + h), for an RK4 step from `t0`; the cursor moves to
+    /// `t1`.
+    #[inline]
+    pub fn step(&mut self, t0: f64, t1: f64) -> (TruckMotion, TruckMotion) {
+        let half = 0.5 * (t1 - t0);
+        // within 1e-13 s (phase error ≤ ω·1e-13 ≈ 3e-12 rad) the cursor's own time is kept: step
+        // ends computed as t0 + h and as the next event time differ by rounding only
+        if (t0 - self.t).abs() > 1e-13 || self.count >= Self::RESYNC {
+            self.sync(t0);
+        }
+        if (half - self.half).abs() > 1e-12 * half.abs() || self.half.is_nan() {
+            for i in 0..9 {
+                let (s, c) = (self.d.omega[i] * half).sin_cos();
+                self.rs[i] = s;
+                self.rc[i] = c;
+            }
+            self.half = half;
+        }
+        let rot = |s: &[f64; 9], c: &[f64; 9], rs: &[f64; 9], rc: &[f64; 9]| {
+            let mut so = [0.0; 9];
+            let mut co = [0.0; 9];
+            for i in 0..9 {
+                so[i] = s[i] * rc[i] + c[i] * rs[i];
+                co[i] = c[i] * rc[i] - s[i] * rs[i];
+            }
+            (so, co)
+        };
+        let (sm, cm) = rot(&self.s, &self.c, &self.rs, &self.rc);
+        let (se, ce) = rot(&sm, &cm, &self.rs, &self.rc);
+        let mid = self.motion(&sm, &cm);
+        self.s = se;
+        self.c = ce;
+        self.t = t1;
+        self.count += 1;
+        (mid, self.motion(&se, &ce))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cursor_matches_direct_evaluation() {
+        let d = NineSineFamily {
+            f0: 0.5,
+            a0: 0.01,
+            p: 1.2,
+            seed: 3,
+        }
+        .build();
+        let mut cur = DisturbanceCursor::new(&d, 0.0);
+        let mut t = 0.0;
+        for k in 0..5000 {
+            let h = if k % 7 == 0 { 3e-4 } else { 5e-4 };
+            let (m, e) = cur.step(t, t + h);
+            let (dm, de) = (d.at(t + 0.5 * h), d.at(t + h));
+            // rotations round at ~1e-16 per step, resynchronised every 256 steps; the kept time
+            // may differ from t by 1e-13 s (≤ 1e-11 relative after ω² scaling)
+            for (x, y) in [(m.y, dm.y), (m.a, dm.a), (e.v, de.v), (e.a, de.a)] {
+                assert!((x - y).abs() < 1e-10 * (1.0 + y.abs()), "{x} vs {y}");
+            }
+            t += h;
+        }
+    }
+}

@@ -16,7 +16,7 @@
 //! straddles a discontinuity of the pneumatic right-hand side and the switching instants do not
 //! depend on h. The semi-active law switches on the state itself (Ẏ_c(Ẏ_c − Ẏ_t) changes sign);
 //! those switches fall inside steps, which limits that case to first order in h near a switch.
-use super::disturbance::{NineSine, TruckMotion};
+use super::disturbance::{DisturbanceCursor, NineSine, TruckMotion};
 use crate::physics::cylinder::{valves, CylinderPair};
 use crate::physics::valve::Valve;
 
@@ -189,6 +189,7 @@ struct Model<'a> {
     body: Body,
     controller: Controller,
     hw: Option<&'a CylinderPair>,
+    cc: Option<crate::physics::cylinder::CylinderConstants>,
 }
 
 impl Model<'_> {
@@ -230,10 +231,10 @@ impl Model<'_> {
     fn deriv(&self, x: &State, d: &TruckMotion, mode: Mode) -> State {
         let (a, _) = self.accel_force(x, d, mode);
         let mut dx = [x[1], a, 0.0, 0.0, 0.0];
-        if let (Mode::Valves(open), Some(h)) = (mode, self.hw) {
+        if let (Mode::Valves(open), Some(h), Some(cc)) = (mode, self.hw, self.cc.as_ref()) {
             let s = d.y - x[0];
             let sd = d.v - x[1];
-            let (dp, fl) = h.rates(x[2], x[3], s, sd, open);
+            let (dp, fl) = h.rates_with(cc, x[2], x[3], s, sd, open);
             dx[2] = dp[0];
             dx[3] = dp[1];
             dx[4] = fl.supply();
@@ -288,6 +289,7 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
         body: plant.body,
         controller: plant.controller,
         hw,
+        cc: hw.map(|h| h.constants()),
     };
     let lock_up = matches!(
         plant.controller,
@@ -327,6 +329,7 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
     let mut m_window_start: Option<f64> = None;
     let mut prange = (f64::INFINITY, f64::NEG_INFINITY);
     let mut d_now = dist.at(0.0);
+    let mut cursor = DisturbanceCursor::new(dist, 0.0);
 
     loop {
         // 1. valve transitions due now
@@ -426,13 +429,13 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
         // 5. integrate [t, t_next] in equal RK4 steps
         let n = (((t_next - t) / step) - 1e-9).ceil().max(1.0) as u64;
         let h = (t_next - t) / n as f64;
+        let mut t1 = t;
         for j in 0..n {
-            let t0 = t + j as f64 * h;
-            let t1 = if j + 1 == n { t_next } else { t0 + h };
+            let t0 = t1;
+            t1 = if j + 1 == n { t_next } else { t0 + h };
             let hh = t1 - t0;
             let mode = mode_now(&valves_, locked);
-            let dm = dist.at(t0 + 0.5 * hh);
-            let d1 = dist.at(t1);
+            let (dm, d1) = cursor.step(t0, t1);
             let k1 = model.deriv(&x, &d_now, mode);
             let k2 = model.deriv(&axpy(&x, 0.5 * hh, &k1), &dm, mode);
             let k3 = model.deriv(&axpy(&x, 0.5 * hh, &k2), &dm, mode);
