@@ -51,11 +51,7 @@ fn step_tests_reach_supply_and_exhaust() {
         let fill = step_response(&StepTest::thesis(psig, true));
         let exh = step_response(&StepTest::thesis(psig, false));
         // nothing before the 22 ms opening delay (Fig 3.4.1)
-        for (t, p) in fill
-            .iter()
-            .chain(exh.iter().map(|x| x))
-            .filter(|x| x.0 < 0.022 - 1e-9)
-        {
+        for (t, p) in fill.iter().chain(exh.iter()).filter(|x| x.0 < 0.022 - 1e-9) {
             assert!(
                 p.abs() < 1e-9 || (p - psig).abs() < 1e-9,
                 "moved at {t}: {p}"

@@ -11,6 +11,8 @@
 //! against the steady-state response y_ss(t) = Σ Im(H(jωᵢ) Aᵢ e^{j(ωᵢt+φᵢ)}) sampled at the same
 //! window instants — the same prediction with the leakage computed exactly — where only the
 //! transient and the RK4 error (O((ωh)⁴) ≈ 4e-7 at 1 ms with ω = 25 rad/s, times a small constant; allowed 1e-6) remain.
+// index loops over the nine sines read as the formulas in the module documentation
+#![allow(clippy::needless_range_loop)]
 use skyhook::metrics;
 use skyhook::sim::linear::{ideal_active_response, norm2};
 use skyhook::sim::{load_case, simulate, Case, Controller};

@@ -56,7 +56,17 @@ fn band(values: &[f64], thesis: (f64, f64)) -> (f64, f64, bool) {
     (lo, hi, ok)
 }
 
-fn run(rows: &[Row]) -> Vec<(String, f64, f64, f64, bool, f64, f64, f64, bool)> {
+/// Our figures for one row against the thesis's.
+struct Outcome {
+    name: String,
+    thesis_accel: f64,
+    accel: f64,
+    accel_ok: bool,
+    stroke: f64,
+    stroke_ok: bool,
+}
+
+fn run(rows: &[Row]) -> Vec<Outcome> {
     let mut out = vec![];
     for r in rows {
         let case = load_case(r.file).unwrap();
@@ -70,17 +80,14 @@ fn run(rows: &[Row]) -> Vec<(String, f64, f64, f64, bool, f64, f64, f64, bool)> 
             case.name, r.accel.0, a[1], alo, ahi, if aok { "REPRODUCED" } else { "GAP" },
             r.stroke.0, s[1], slo, shi, if sok { "REPRODUCED" } else { "GAP" }
         );
-        out.push((
-            case.name.clone(),
-            r.accel.0,
-            a[1],
-            alo,
-            aok,
-            r.stroke.0,
-            s[1],
-            slo,
-            sok,
-        ));
+        out.push(Outcome {
+            name: case.name.clone(),
+            thesis_accel: r.accel.0,
+            accel: a[1],
+            accel_ok: aok,
+            stroke: s[1],
+            stroke_ok: sok,
+        });
     }
     out
 }
@@ -115,32 +122,32 @@ fn table_4_1() {
     ];
     let r = run(&rows);
     // passive: fitted, must be met to the fit's precision
-    assert!((r[0].2 - 0.070).abs() < 1e-4 && (r[0].6 - 0.64).abs() < 1e-3);
+    assert!((r[0].accel - 0.070).abs() < 1e-4 && (r[0].stroke - 0.64).abs() < 1e-3);
     // active rows: rms acceleration reproduced within the disturbance band
     assert!(
-        r[1].4,
+        r[1].accel_ok,
         "active baseline rms acceleration: thesis 0.0355 g, ours {}",
-        r[1].2
+        r[1].accel
     );
     assert!(
-        r[2].4,
+        r[2].accel_ok,
         "active modified rms acceleration: thesis 0.0278 g, ours {}",
-        r[2].2
+        r[2].accel
     );
     // documented gaps (docs/thesis-results.md): our pneumatic rms strokes are below the thesis's
     // (0.40 vs 0.448 in, 0.44 vs 0.499 in) and our ideal-active acceleration below its 0.018 g.
     for (i, thesis) in [(1, 0.448), (2, 0.499)] {
-        if !r[i].8 {
-            let ratio = r[i].6 / thesis;
+        if !r[i].stroke_ok {
+            let ratio = r[i].stroke / thesis;
             assert!(
                 (0.75..1.0).contains(&ratio),
                 "{}: stroke ratio {ratio} outside the documented gap",
-                r[i].0
+                r[i].name
             );
         }
     }
-    if !r[3].4 {
-        let ratio = r[3].2 / 0.018;
+    if !r[3].accel_ok {
+        let ratio = r[3].accel / 0.018;
         assert!(
             (0.6..1.0).contains(&ratio),
             "ideal: accel ratio {ratio} outside the documented gap"
@@ -176,18 +183,18 @@ fn table_5_1() {
     ];
     let r = run(&rows);
     // the thesis's trend: rms acceleration falls to a minimum at an intermediate gain then rises
-    let a: Vec<f64> = r.iter().map(|x| x.2).collect();
+    let a: Vec<f64> = r.iter().map(|x| x.accel).collect();
     let imin = (0..4).min_by(|&i, &j| a[i].total_cmp(&a[j])).unwrap();
     assert!(imin == 1 || imin == 2, "minimum at K1 index {imin}: {a:?}");
     assert!(a[0] > a[imin] && a[3] > a[imin]);
     // levels: documented gap — ours lower than the thesis's (see docs/thesis-results.md)
     for x in &r {
-        if !x.4 {
-            let ratio = x.2 / x.1;
+        if !x.accel_ok {
+            let ratio = x.accel / x.thesis_accel;
             assert!(
                 (0.7..1.0).contains(&ratio),
                 "{}: accel ratio {ratio} outside the documented gap",
-                x.0
+                x.name
             );
         }
     }

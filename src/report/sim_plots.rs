@@ -70,11 +70,11 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Chart) -> Result<
             y1 = y1.max(y);
         }
     }
-    if !(x0 < x1) {
+    if x0.partial_cmp(&x1) != Some(std::cmp::Ordering::Less) {
         x0 = 0.0;
         x1 = x0 + 1.0;
     }
-    if !(y0 < y1) {
+    if y0.partial_cmp(&y1) != Some(std::cmp::Ordering::Less) {
         let m = if y0.is_finite() { y0 } else { 0.0 };
         y0 = m - 1.0;
         y1 = m + 1.0;

@@ -262,16 +262,18 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
         transient,
         record_interval,
     } = *settings;
-    if !(step > 0.0 && duration > 0.0 && record_interval > 0.0)
-        || !(0.0..duration).contains(&transient)
-    {
+    let usable = step > 0.0
+        && duration > 0.0
+        && record_interval > 0.0
+        && (0.0..duration).contains(&transient);
+    if !usable {
         return Err(SimError::Settings(format!(
             "need step, duration, record interval > 0 and 0 ≤ transient < duration (step {step}, duration {duration}, transient {transient}, record {record_interval})"
         )));
     }
     let onoff = match plant.controller {
         Controller::OnOff(p) => {
-            if plant.hardware.is_none() || !(p.period > 0.0) {
+            if plant.hardware.is_none() || p.period.is_nan() || p.period <= 0.0 {
                 return Err(SimError::Settings(
                     "on-off controller needs hardware and a period > 0".into(),
                 ));
