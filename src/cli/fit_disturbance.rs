@@ -34,6 +34,16 @@ pub struct Args {
 
 /// Run `skyhook fit-disturbance`.
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+    if !(a.f0.is_finite() && a.f0 > 0.0) {
+        anyhow::bail!("--f0 {} must be a positive frequency in Hz", a.f0);
+    }
+    if !(a.duration.is_finite() && a.transient >= 0.0 && a.transient < a.duration) {
+        anyhow::bail!(
+            "need 0 <= --transient ({}) < --duration ({})",
+            a.transient,
+            a.duration
+        );
+    }
     let vehicle = crate::model::load_vehicle(&a.vehicle)?;
     let body = body_from_vehicle(&vehicle)?;
     let settings = SimSettings {

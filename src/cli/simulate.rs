@@ -21,10 +21,14 @@ pub struct Args {
     /// Do not write plots and trace (metrics only).
     #[arg(long)]
     pub no_plots: bool,
+    /// Further cases whose acceleration PSD is drawn beside this one's (e.g. the ideal active
+    /// case for Fig 4.2.7); repeatable.
+    #[arg(long)]
+    pub compare: Vec<PathBuf>,
 }
 
 /// Welch segment used for every PSD: 8192 samples at the 1 ms record interval (8.2 s, 0.12 Hz
-/// resolution; two 50 %-overlapped... segments fit a 20 s window four times).
+/// resolution); with 50 % overlap the 20 s window holds three segments.
 pub const PSD_SEGMENT: usize = 8192;
 
 /// Run `skyhook simulate`.
@@ -52,15 +56,23 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         let passive = crate::sim::simulate(&passive_plant, &case.settings)?;
         let pr = metrics::window_range(&passive);
         let pacc: Vec<f64> = passive.trace.accel[pr].iter().map(|v| v / G0).collect();
-        let ppsd = metrics::welch_psd(&pacc, fs, PSD_SEGMENT);
-        crate::report::sim_plots::case_plots(
-            &out,
-            &case.name,
-            &result,
-            psd.as_ref(),
-            ppsd.as_ref(),
-        )
-        .with_context(|| format!("writing plots under {}", out.display()))?;
+        let mut others: Vec<(String, metrics::Psd)> = vec![];
+        if let Some(p) = metrics::welch_psd(&pacc, fs, PSD_SEGMENT) {
+            others.push(("passive".into(), p));
+        }
+        for file in &a.compare {
+            let c = crate::sim::load_case(file)?;
+            let r = crate::sim::simulate(&c.plant, &c.settings)
+                .with_context(|| format!("simulating {}", file.display()))?;
+            let w = metrics::window_range(&r);
+            let acc: Vec<f64> = r.trace.accel[w].iter().map(|v| v / G0).collect();
+            let cfs = 1.0 / c.settings.record_interval;
+            if let Some(p) = metrics::welch_psd(&acc, cfs, PSD_SEGMENT) {
+                others.push((c.name, p));
+            }
+        }
+        crate::report::sim_plots::case_plots(&out, &case.name, &result, psd.as_ref(), &others)
+            .with_context(|| format!("writing plots under {}", out.display()))?;
         // trace CSV
         let tr = &result.trace;
         let mut csv =

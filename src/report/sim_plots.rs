@@ -171,13 +171,14 @@ pub fn psd_series(label: &str, p: &Psd, fmax: f64) -> Series {
 }
 
 /// The plots of one case: acceleration, stroke and forces over the first 5 s of the window (the
-/// thesis plots 5 s), and the acceleration PSD beside the passive one.
+/// thesis plots 5 s), and the acceleration PSD beside the `others` (the passive case, and any
+/// compared cases, as in Figs 4.2.5–4.2.7 and 5.3.5).
 pub fn case_plots(
     out: &Path,
     name: &str,
     r: &SimResult,
     psd: Option<&Psd>,
-    passive: Option<&Psd>,
+    others: &[(String, Psd)],
 ) -> Result<(), PlotError> {
     let tr = &r.trace;
     let t0 = r.window.0;
@@ -222,8 +223,8 @@ pub fn case_plots(
     if let Some(p) = psd {
         s.push(psd_series(name, p, 10.0));
     }
-    if let Some(p) = passive {
-        s.push(psd_series("passive", p, 10.0));
+    for (label, p) in others {
+        s.push(psd_series(label, p, 10.0));
     }
     if !s.is_empty() {
         write_chart(
