@@ -328,7 +328,19 @@ pub fn load_case(path: impl AsRef<Path>) -> Result<Case, ModelError> {
         );
     }
     if settings.duration / settings.step.max(1e-300) > 1e9 {
-        ck.fail("run.step.value", "more than 1e9 steps: step too small");
+        ck.fail(
+            "run.step.value",
+            format!("{} s gives more than 1e9 steps: step too small", settings.step),
+        );
+    }
+    if settings.duration / settings.record_interval.max(1e-300) > 1e8 {
+        ck.fail(
+            "run.record_interval.value",
+            format!(
+                "{} s gives more than 1e8 trace samples: interval too small or run too long",
+                settings.record_interval
+            ),
+        );
     }
     let controller = match &f.controller {
         ControllerFile::Passive => Controller::Passive,

@@ -303,7 +303,8 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
     let dist = &plant.disturbance;
     let tol = 1e-9 * step.min(record_interval);
 
-    let n_rec = (duration / record_interval).floor() as usize + 1;
+    // capacity hint only (capped: an API caller may ask for an enormous run)
+    let n_rec = ((duration / record_interval).floor() as usize).saturating_add(1).min(1 << 24);
     let mut tr = Trace::default();
     for v in [
         &mut tr.t,
