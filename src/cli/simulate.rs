@@ -50,7 +50,10 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             .collect();
         let psd = metrics::welch_psd(&acc_g, fs, PSD_SEGMENT);
         // passive reference for the PSD comparison (thesis Figs 4.2.5-4.2.7)
+        // (the vehicle's own suspension: the semi-active cases' zero damper and the modified
+        // spring are not the thesis's passive reference)
         let mut passive_plant = case.plant.clone();
+        passive_plant.body = case.vehicle_body;
         passive_plant.controller = crate::sim::Controller::Passive;
         passive_plant.hardware = None;
         let passive = crate::sim::simulate(&passive_plant, &case.settings)?;

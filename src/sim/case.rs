@@ -208,6 +208,9 @@ pub struct Case {
     pub settings: SimSettings,
     /// The disturbance family.
     pub family: NineSineFamily,
+    /// The vehicle's own passive body, before the case's suspension overrides (the passive
+    /// reference of the thesis's comparisons).
+    pub vehicle_body: Body,
 }
 
 fn q(ck: &mut Check, path: &str, x: &Scalar, unit: &str, min_exclusive: f64) -> f64 {
@@ -330,7 +333,10 @@ pub fn load_case(path: impl AsRef<Path>) -> Result<Case, ModelError> {
     if settings.duration / settings.step.max(1e-300) > 1e9 {
         ck.fail(
             "run.step.value",
-            format!("{} s gives more than 1e9 steps: step too small", settings.step),
+            format!(
+                "{} s gives more than 1e9 steps: step too small",
+                settings.step
+            ),
         );
     }
     if settings.duration / settings.record_interval.max(1e-300) > 1e8 {
@@ -464,5 +470,6 @@ pub fn load_case(path: impl AsRef<Path>) -> Result<Case, ModelError> {
         },
         settings,
         family,
+        vehicle_body: base,
     })
 }

@@ -304,7 +304,9 @@ pub fn simulate(plant: &Plant, settings: &SimSettings) -> Result<SimResult, SimE
     let tol = 1e-9 * step.min(record_interval);
 
     // capacity hint only (capped: an API caller may ask for an enormous run)
-    let n_rec = ((duration / record_interval).floor() as usize).saturating_add(1).min(1 << 24);
+    let n_rec = ((duration / record_interval).floor() as usize)
+        .saturating_add(1)
+        .min(1 << 24);
     let mut tr = Trace::default();
     for v in [
         &mut tr.t,
