@@ -7,7 +7,10 @@ use std::process::ExitCode;
 
 pub mod care;
 pub mod design;
+pub mod fit_disturbance;
 pub mod model;
+pub mod simulate;
+pub mod sweep;
 pub mod synth;
 
 /// skyhook — design optimal active-suspension controllers for railway vehicles and prove them.
@@ -32,6 +35,14 @@ pub enum Command {
     Care(care::CareArgs),
     /// Solve a discrete-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
     Dare(care::CareArgs),
+    /// Simulate a thesis case (models/cases/*.json): metrics on stdout, plots under out/.
+    Simulate(simulate::Args),
+    /// Fit the 9-sine truck input to the thesis's passive figures (Table 4.1).
+    FitDisturbance(fit_disturbance::Args),
+    /// Parametric studies of the pneumatic hardware with optimised tuning (thesis Sec 4.3).
+    Sweep(sweep::Args),
+    /// The blocked-actuator filling/exhausting step tests of thesis Sec 3.4.
+    StepTest(simulate::StepArgs),
 }
 
 /// Run one parsed command line.
@@ -42,5 +53,9 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Synth(a) => synth::run(a),
         Command::Care(a) => care::run_care(a),
         Command::Dare(a) => care::run_dare(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::FitDisturbance(a) => fit_disturbance::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::StepTest(a) => simulate::run_step_test(a),
     }
 }
