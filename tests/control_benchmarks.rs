@@ -65,7 +65,14 @@ fn run_one(p: &Problem, discrete: bool) -> (Row, Result<RiccatiSolution, Control
         ..Default::default()
     };
     let solve = if discrete { solve_dare } else { solve_care };
-    let r = solve(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, &s);
+    let r = solve(
+        p.a.as_ref(),
+        p.b.as_ref(),
+        p.q.as_ref(),
+        p.r.as_ref(),
+        None,
+        &s,
+    );
     let mut row = Row {
         id: p.id.clone(),
         n: p.a.nrows(),
@@ -120,11 +127,20 @@ fn print_table(rows: &[Row]) {
             r.id,
             r.n,
             r.m,
-            r.digits.map_or("—".into(), |d| if d.is_finite() { format!("{d:.1}") } else { "exact (0)".into() }),
+            r.digits.map_or("—".into(), |d| if d.is_finite() {
+                format!("{d:.1}")
+            } else {
+                "exact (0)".into()
+            }),
             r.scipy.map_or("known failure".into(), |d| d.to_string()),
-            r.exact_digits.map_or("—".into(), |d| if d.is_finite() { format!("{d:.1}") } else { "exact (0)".into() }),
+            r.exact_digits.map_or("—".into(), |d| if d.is_finite() {
+                format!("{d:.1}")
+            } else {
+                "exact (0)".into()
+            }),
             r.rel.map_or("—".into(), |v| format!("{v:.1e}")),
-            r.fwd.map_or("—".into(), |(e, t)| format!("{e:.1e} ({t:.1e})")),
+            r.fwd
+                .map_or("—".into(), |(e, t)| format!("{e:.1e} ({t:.1e})")),
             r.verdict
         );
     }
@@ -155,7 +171,11 @@ fn carex_collection() {
             // BB01AD 2.5 with SciPy's ε = 0: the unique symmetric solution X = [[2, 1], [1, 1]]
             // gives A − GX = [[0, −1], [1, 0]] (eigenvalues ±i): no stabilising solution exists,
             // and the Hamiltonian has a double eigenvalue pair ±i. Refusing is the right answer.
-            assert!(matches!(r, Err(ControlError::NotDichotomic { .. })), "CAREX 11: {:?}", r.err());
+            assert!(
+                matches!(r, Err(ControlError::NotDichotomic { .. })),
+                "CAREX 11: {:?}",
+                r.err()
+            );
         } else if row.verdict == "FAIL" || row.verdict.starts_with("error") {
             failures.push(format!("{}: {}", row.id, row.verdict));
         }
@@ -163,8 +183,14 @@ fn carex_collection() {
     }
     print_table(&rows);
     assert!(failures.is_empty(), "{failures:#?}");
-    let solved_known_failures = rows.iter().filter(|r| r.scipy.is_none() && r.six_digits).count();
-    assert!(solved_known_failures >= 3, "only {solved_known_failures} of SciPy's known failures to 6 digits");
+    let solved_known_failures = rows
+        .iter()
+        .filter(|r| r.scipy.is_none() && r.six_digits)
+        .count();
+    assert!(
+        solved_known_failures >= 3,
+        "only {solved_known_failures} of SciPy's known failures to 6 digits"
+    );
 }
 
 #[test]

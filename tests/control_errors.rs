@@ -23,11 +23,33 @@ fn non_finite_entry_is_named() {
     let (a, b, mut q, r) = di();
     q[(1, 0)] = f64::NAN;
     let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &d()).unwrap_err();
-    assert!(matches!(e, ControlError::NonFinite { matrix: "Q", row: 1, col: 0, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ControlError::NonFinite {
+                matrix: "Q",
+                row: 1,
+                col: 0,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let (mut a, b, q, r) = di();
     a[(0, 1)] = f64::INFINITY;
     let e = solve_dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &d()).unwrap_err();
-    assert!(matches!(e, ControlError::NonFinite { matrix: "A", row: 0, col: 1, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ControlError::NonFinite {
+                matrix: "A",
+                row: 0,
+                col: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -37,19 +59,52 @@ fn dimension_mismatch_names_matrix_and_shapes() {
     let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &d()).unwrap_err();
     assert_eq!(
         e,
-        ControlError::DimensionMismatch { matrix: "B", expected: (2, 1), found: (3, 1) }
+        ControlError::DimensionMismatch {
+            matrix: "B",
+            expected: (2, 1),
+            found: (3, 1)
+        }
     );
     let (a, b, q, _) = di();
     let r = Mat::<f64>::identity(2, 2);
     let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &d()).unwrap_err();
-    assert_eq!(e, ControlError::DimensionMismatch { matrix: "R", expected: (1, 1), found: (2, 2) });
+    assert_eq!(
+        e,
+        ControlError::DimensionMismatch {
+            matrix: "R",
+            expected: (1, 1),
+            found: (2, 2)
+        }
+    );
     let a = Mat::<f64>::zeros(2, 3);
-    let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), s(1.0).as_ref(), None, &d()).unwrap_err();
-    assert!(matches!(e, ControlError::DimensionMismatch { matrix: "A", .. }), "{e}");
+    let e = solve_care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        s(1.0).as_ref(),
+        None,
+        &d(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ControlError::DimensionMismatch { matrix: "A", .. }),
+        "{e}"
+    );
     let (a, b, q, r) = di();
     let n = Mat::<f64>::zeros(1, 2);
-    let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), Some(n.as_ref()), &d()).unwrap_err();
-    assert!(matches!(e, ControlError::DimensionMismatch { matrix: "N", .. }), "{e}");
+    let e = solve_care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        Some(n.as_ref()),
+        &d(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ControlError::DimensionMismatch { matrix: "N", .. }),
+        "{e}"
+    );
 }
 
 #[test]
@@ -64,22 +119,47 @@ fn asymmetric_q_is_rejected() {
     let (a, b, mut q, r) = di();
     q[(0, 1)] = 0.5;
     let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &d()).unwrap_err();
-    assert!(matches!(e, ControlError::NotSymmetric { matrix: "Q", .. }), "{e}");
+    assert!(
+        matches!(e, ControlError::NotSymmetric { matrix: "Q", .. }),
+        "{e}"
+    );
 }
 
 #[test]
 fn indefinite_r_reports_smallest_eigenvalue() {
     let (a, b, q, _) = di();
-    let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), s(-2.0).as_ref(), None, &d()).unwrap_err();
+    let e = solve_care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        s(-2.0).as_ref(),
+        None,
+        &d(),
+    )
+    .unwrap_err();
     match e {
-        ControlError::NotPositiveDefinite { matrix: "R", min_eigenvalue } => {
+        ControlError::NotPositiveDefinite {
+            matrix: "R",
+            min_eigenvalue,
+        } => {
             assert!((min_eigenvalue + 2.0).abs() <= 4.0 * f64::EPSILON)
         }
         e => panic!("{e}"),
     }
     // DARE accepts a singular PSD R (shift), but not an indefinite one
-    let e = solve_dare(a.as_ref(), b.as_ref(), q.as_ref(), s(-2.0).as_ref(), None, &d()).unwrap_err();
-    assert!(matches!(e, ControlError::NotPositiveDefinite { matrix: "R", .. }), "{e}");
+    let e = solve_dare(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        s(-2.0).as_ref(),
+        None,
+        &d(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ControlError::NotPositiveDefinite { matrix: "R", .. }),
+        "{e}"
+    );
 }
 
 #[test]
@@ -87,9 +167,20 @@ fn cross_term_making_q_indefinite_is_rejected() {
     // Q − N R⁻¹ Nᵀ = diag(1, 2) − [2; 0][2, 0] = diag(−3, 2)
     let (a, b, q, r) = di();
     let n = mat(&[&[2.0], &[0.0]]);
-    let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), Some(n.as_ref()), &d()).unwrap_err();
+    let e = solve_care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        Some(n.as_ref()),
+        &d(),
+    )
+    .unwrap_err();
     match e {
-        ControlError::NotPositiveSemidefinite { min_eigenvalue, tolerance } => {
+        ControlError::NotPositiveSemidefinite {
+            min_eigenvalue,
+            tolerance,
+        } => {
             assert!((min_eigenvalue + 3.0).abs() <= 1e-12, "{min_eigenvalue}");
             assert!(tolerance < 1e-13);
         }
@@ -111,16 +202,42 @@ fn unstabilisable_pair_names_the_mode() {
     let a = mat(&[&[2.0, 0.0], &[0.0, -1.0]]);
     let b = mat(&[&[0.0], &[1.0]]);
     let q = Mat::<f64>::identity(2, 2);
-    let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), s(1.0).as_ref(), None, &d()).unwrap_err();
+    let e = solve_care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        s(1.0).as_ref(),
+        None,
+        &d(),
+    )
+    .unwrap_err();
     match e {
-        ControlError::NotStabilisable { re, im, sigma_min, threshold, discrete, .. } => {
+        ControlError::NotStabilisable {
+            re,
+            im,
+            sigma_min,
+            threshold,
+            discrete,
+            ..
+        } => {
             assert!((re - 2.0).abs() < 1e-12 && im == 0.0 && sigma_min <= threshold && !discrete)
         }
         e => panic!("{e}"),
     }
     let a = mat(&[&[1.5, 0.0], &[0.0, 0.5]]);
-    let e = solve_dare(a.as_ref(), b.as_ref(), q.as_ref(), s(1.0).as_ref(), None, &d()).unwrap_err();
-    assert!(matches!(e, ControlError::NotStabilisable { discrete: true, .. }), "{e}");
+    let e = solve_dare(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        s(1.0).as_ref(),
+        None,
+        &d(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ControlError::NotStabilisable { discrete: true, .. }),
+        "{e}"
+    );
     assert!(e.to_string().contains("1.5"), "{e}");
 }
 
@@ -130,24 +247,60 @@ fn undamped_unweighted_mode_is_not_dichotomic() {
     let a = mat(&[&[0.0, 1.0], &[-1.0, 0.0]]);
     let b = mat(&[&[0.0], &[1.0]]);
     let q = Mat::<f64>::zeros(2, 2);
-    let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), s(1.0).as_ref(), None, &d()).unwrap_err();
-    assert!(matches!(e, ControlError::NotDichotomic { discrete: false, .. }), "{e}");
+    let e = solve_care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        s(1.0).as_ref(),
+        None,
+        &d(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ControlError::NotDichotomic {
+                discrete: false,
+                ..
+            }
+        ),
+        "{e}"
+    );
     // discrete: rotation on the unit circle, Q = 0
     let c = 0.6f64;
     let sn = 0.8f64;
     let a = mat(&[&[c, sn], &[-sn, c]]);
-    let e = solve_dare(a.as_ref(), b.as_ref(), q.as_ref(), s(1.0).as_ref(), None, &d()).unwrap_err();
-    assert!(matches!(e, ControlError::NotDichotomic { discrete: true, .. }), "{e}");
+    let e = solve_dare(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        s(1.0).as_ref(),
+        None,
+        &d(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ControlError::NotDichotomic { discrete: true, .. }),
+        "{e}"
+    );
 }
 
 #[test]
 fn residual_bound_violation_is_reported() {
     // an unattainable bound (0) with refinement disabled exercises the final check
     let (a, b, q, r) = di();
-    let st = RiccatiSettings { max_relative_residual: 0.0, max_refinement_steps: 0, ..d() };
+    let st = RiccatiSettings {
+        max_relative_residual: 0.0,
+        max_refinement_steps: 0,
+        ..d()
+    };
     let e = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &st).unwrap_err();
     match e {
-        ControlError::ResidualTooLarge { relative_residual, bound, steps } => {
+        ControlError::ResidualTooLarge {
+            relative_residual,
+            bound,
+            steps,
+        } => {
             assert!(relative_residual > 0.0 && bound == 0.0 && steps == 0)
         }
         // an exactly zero residual would be a legitimate outcome, but not for this problem

@@ -21,8 +21,15 @@ fn scalar_care_closed_form() {
         (0.0, 1.0, 4.0, 1.0),
         (-1e3, 1.0, 1.0, 1.0),
     ] {
-        let sol = solve_care(s(a).as_ref(), s(b).as_ref(), s(q).as_ref(), s(r).as_ref(), None, &settings())
-            .unwrap();
+        let sol = solve_care(
+            s(a).as_ref(),
+            s(b).as_ref(),
+            s(q).as_ref(),
+            s(r).as_ref(),
+            None,
+            &settings(),
+        )
+        .unwrap();
         let g = b * b / r;
         let d: f64 = (a * a + g * q).sqrt();
         // the same root without cancellation for a < 0: (a + d)/g = q/(d − a)
@@ -44,9 +51,21 @@ fn scalar_care_closed_form() {
 #[test]
 fn scalar_dare_closed_form() {
     // b²x² − (a²r − r + qb²)x − qr = 0, positive root
-    for &(a, b, q, r) in &[(1.0, 1.0, 1.0, 1.0), (2.0, 0.5, 3.0, 0.1), (0.3, 2.0, 1.0, 5.0), (0.0, 1.0, 2.0, 1.0)] {
-        let sol = solve_dare(s(a).as_ref(), s(b).as_ref(), s(q).as_ref(), s(r).as_ref(), None, &settings())
-            .unwrap();
+    for &(a, b, q, r) in &[
+        (1.0, 1.0, 1.0, 1.0),
+        (2.0, 0.5, 3.0, 0.1),
+        (0.3, 2.0, 1.0, 5.0),
+        (0.0, 1.0, 2.0, 1.0),
+    ] {
+        let sol = solve_dare(
+            s(a).as_ref(),
+            s(b).as_ref(),
+            s(q).as_ref(),
+            s(r).as_ref(),
+            None,
+            &settings(),
+        )
+        .unwrap();
         let p = a * a * r - r + q * b * b;
         let x_exact = (p + (p * p + 4.0 * b * b * q * r).sqrt()) / (2.0 * b * b);
         let kappa = sol.certificate.condition_estimate.max(1.0);
@@ -67,7 +86,15 @@ fn double_integrator_closed_form() {
         let a = mat(&[&[0.0, 1.0], &[0.0, 0.0]]);
         let b = mat(&[&[0.0], &[1.0]]);
         let q = mat(&[&[q1, 0.0], &[0.0, q2]]);
-        let sol = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), s(r).as_ref(), None, &settings()).unwrap();
+        let sol = solve_care(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            s(r).as_ref(),
+            None,
+            &settings(),
+        )
+        .unwrap();
         let x2: f64 = (q1 * r).sqrt();
         let x3 = (r * (q2 + 2.0 * x2)).sqrt();
         let xe = mat(&[&[x2 * x3 / r, x2], &[x2, x3]]);
@@ -82,14 +109,30 @@ fn cross_term_matches_completed_square() {
     // With N, the solution equals that of (A − BR⁻¹Nᵀ, Q − NR⁻¹Nᵀ) without N.
     let p = random_care(6, 2, 42);
     let nm = Mat::from_fn(6, 2, |i, j| 0.05 * ((i + 2 * j) as f64).sin());
-    let with_n = solve_care(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), Some(nm.as_ref()), &settings()).unwrap();
+    let with_n = solve_care(
+        p.a.as_ref(),
+        p.b.as_ref(),
+        p.q.as_ref(),
+        p.r.as_ref(),
+        Some(nm.as_ref()),
+        &settings(),
+    )
+    .unwrap();
     let rinv = p.r.partial_piv_lu();
     use faer::linalg::solvers::Solve;
     let rnt = rinv.solve(nm.transpose());
     let at = &p.a - &p.b * &rnt;
     let qt = &p.q - &nm * &rnt;
     let qt = Mat::from_fn(6, 6, |i, j| 0.5 * (qt[(i, j)] + qt[(j, i)]));
-    let without = solve_care(at.as_ref(), p.b.as_ref(), qt.as_ref(), p.r.as_ref(), None, &settings()).unwrap();
+    let without = solve_care(
+        at.as_ref(),
+        p.b.as_ref(),
+        qt.as_ref(),
+        p.r.as_ref(),
+        None,
+        &settings(),
+    )
+    .unwrap();
     let err = (&with_n.x - &without.x).norm_l2() / with_n.x.norm_l2();
     let tol = 2.0 * with_n.certificate.condition_estimate * res_bound(6);
     assert!(err <= tol, "err {err:e} tol {tol:e}");
@@ -99,10 +142,21 @@ fn cross_term_matches_completed_square() {
 }
 
 fn check_properties(discrete: bool, n: usize, m: usize, seed: u64) {
-    let p = if discrete { random_dare(n, m, seed) } else { random_care(n, m, seed) };
+    let p = if discrete {
+        random_dare(n, m, seed)
+    } else {
+        random_care(n, m, seed)
+    };
     let solve = if discrete { solve_dare } else { solve_care };
-    let sol = solve(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, &settings())
-        .unwrap_or_else(|e| panic!("{}: {e}", p.id));
+    let sol = solve(
+        p.a.as_ref(),
+        p.b.as_ref(),
+        p.q.as_ref(),
+        p.r.as_ref(),
+        None,
+        &settings(),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", p.id));
     let x = &sol.x;
     let xn = x.norm_l2();
     // symmetric
@@ -113,12 +167,31 @@ fn check_properties(discrete: bool, n: usize, m: usize, seed: u64) {
     assert!(lmin >= -res_bound(n) * xn, "{}: λ_min(X) = {lmin:e}", p.id);
     // relative residual, recomputed here from the definition
     let rel = if discrete {
-        skyhook::control::dare_relative_residual(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, x.as_ref())
+        skyhook::control::dare_relative_residual(
+            p.a.as_ref(),
+            p.b.as_ref(),
+            p.q.as_ref(),
+            p.r.as_ref(),
+            None,
+            x.as_ref(),
+        )
     } else {
-        skyhook::control::care_relative_residual(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, x.as_ref())
+        skyhook::control::care_relative_residual(
+            p.a.as_ref(),
+            p.b.as_ref(),
+            p.q.as_ref(),
+            p.r.as_ref(),
+            None,
+            x.as_ref(),
+        )
     }
     .unwrap();
-    assert!(rel <= res_bound(n), "{}: relative residual {rel:e} > {:e}", p.id, res_bound(n));
+    assert!(
+        rel <= res_bound(n),
+        "{}: relative residual {rel:e} > {:e}",
+        p.id,
+        res_bound(n)
+    );
     assert!((rel - sol.certificate.relative_residual).abs() <= res_bound(n));
     // closed loop stable, and the reported eigenvalues are eig(A − BK)
     let acl = &p.a - &p.b * &sol.k;
@@ -135,7 +208,11 @@ fn check_properties(discrete: bool, n: usize, m: usize, seed: u64) {
     for (a, b) in ev.iter().zip(&sol.closed_loop_eigenvalues) {
         let d = ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
         // same matrix, same algorithm: agreement to rounding of the eigenvalue computation
-        assert!(d <= 1e3 * n as f64 * f64::EPSILON * scale, "{}: eigenvalue {a:?} vs {b:?}", p.id);
+        assert!(
+            d <= 1e3 * n as f64 * f64::EPSILON * scale,
+            "{}: eigenvalue {a:?} vs {b:?}",
+            p.id
+        );
     }
 }
 

@@ -77,7 +77,10 @@ fn to_mat(path: &Path, field: &str, rows: &[Vec<f64>]) -> anyhow::Result<Mat<f64
         }
         for (j, v) in row.iter().enumerate() {
             if !v.is_finite() {
-                bail!("{}: field {field}[{i}][{j}]: value {v} is not finite", path.display());
+                bail!(
+                    "{}: field {field}[{i}][{j}]: value {v} is not finite",
+                    path.display()
+                );
             }
         }
     }

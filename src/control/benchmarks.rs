@@ -174,10 +174,10 @@ pub fn carex(k: usize) -> Option<Problem> {
                 8,
                 &[
                     -0.991, 0.529, 0., 0., 0., 0., 0., 0., 0.522, -1.051, 0.596, 0., 0., 0., 0.,
-                    0., 0., 0.522, -1.118, 0.596, 0., 0., 0., 0., 0., 0., 0.522, -1.548, 0.718,
-                    0., 0., 0., 0., 0., 0., 0.922, -1.64, 0.799, 0., 0., 0., 0., 0., 0., 0.922,
-                    -1.721, 0.901, 0., 0., 0., 0., 0., 0., 0.922, -1.823, 1.021, 0., 0., 0., 0.,
-                    0., 0., 0.922, -1.943,
+                    0., 0., 0.522, -1.118, 0.596, 0., 0., 0., 0., 0., 0., 0.522, -1.548, 0.718, 0.,
+                    0., 0., 0., 0., 0., 0.922, -1.64, 0.799, 0., 0., 0., 0., 0., 0., 0.922, -1.721,
+                    0.901, 0., 0., 0., 0., 0., 0., 0.922, -1.823, 1.021, 0., 0., 0., 0., 0., 0.,
+                    0.922, -1.943,
                 ],
             );
             let b1 = [3.84, 4.00, 37.60, 3.08, 2.36, 2.88, 3.08, 3.00];
@@ -193,7 +193,16 @@ pub fn carex(k: usize) -> Option<Problem> {
                     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1,
                 ],
             );
-            prob(id, "chemical plant (Patnaik et al. 1980)", a, b, q, eye(2), None, d)
+            prob(
+                id,
+                "chemical plant (Patnaik et al. 1980)",
+                a,
+                b,
+                q,
+                eye(2),
+                None,
+                d,
+            )
         }
         5 => {
             let a = m(
@@ -220,7 +229,16 @@ pub fn carex(k: usize) -> Option<Problem> {
                     0., 0.,
                 ],
             );
-            prob(id, "distillation column (Davison & Wang 1974)", a, b, eye(9), eye(3), None, d)
+            prob(
+                id,
+                "distillation column (Davison & Wang 1974)",
+                a,
+                b,
+                eye(9),
+                eye(3),
+                None,
+                d,
+            )
         }
         7 => {
             // BB01AD example 2.1 with ε = 1e-6: A = diag(1, −2), B = [ε; 0], Q = ones, R = 1.
@@ -427,7 +445,16 @@ pub fn carex(k: usize) -> Option<Problem> {
             }
             let q0 = c.transpose() * &c;
             let q = Mat::from_fn(n, n, |i, j| 10.0 * q0[(i, j)]);
-            prob(id, "BB01AD 3.1: Laub 1979 ex. 4, string of 20 vehicles, n = 39", a, b, q, eye(l), None, d)
+            prob(
+                id,
+                "BB01AD 3.1: Laub 1979 ex. 4, string of 20 vehicles, n = 39",
+                a,
+                b,
+                q,
+                eye(l),
+                None,
+                d,
+            )
         }
         18 => {
             // BB01AD 4.2: 1-D heat flow (Rosen & Wang 1992), n = 100, a = 0.01, b = c = 1,
@@ -484,7 +511,16 @@ pub fn carex(k: usize) -> Option<Problem> {
             let a = lu.solve(&k);
             let b = lu.solve(&bh);
             let q = ch.transpose() * &ch;
-            prob(id, "BB01AD 4.2: Rosen & Wang 1992, heat flow, n = 100", a, b, q, scal(1.), None, d)
+            prob(
+                id,
+                "BB01AD 4.2: Rosen & Wang 1992, heat flow, n = 100",
+                a,
+                b,
+                q,
+                scal(1.),
+                None,
+                d,
+            )
         }
         19 => {
             // BB01AD 4.3: l = 30 coupled masses, springs, dashpots (Hench et al. 1995), μ = 4,
@@ -510,7 +546,16 @@ pub fn carex(k: usize) -> Option<Problem> {
             let mut b = Mat::<f64>::zeros(n, 2);
             b[(l, 0)] = 1.0 / mu;
             b[(n - 1, 1)] = -1.0 / mu;
-            prob(id, "BB01AD 4.3: Hench et al. 1995, 30 coupled masses, n = 60", a, b, eye(n), eye(2), None, d)
+            prob(
+                id,
+                "BB01AD 4.3: Hench et al. 1995, 30 coupled masses, n = 60",
+                a,
+                b,
+                eye(n),
+                eye(2),
+                None,
+                d,
+            )
         }
         _ => return None,
     })
@@ -584,7 +629,13 @@ pub fn darex(k: usize) -> Option<Problem> {
                     -0.153, 0.998,
                 ],
             ),
-            m(4, 2, &[0.0033, 0.0200, 0.1000, -0.0007, 0.0400, 0.0073, -0.0028, 0.1000]),
+            m(
+                4,
+                2,
+                &[
+                    0.0033, 0.0200, 0.1000, -0.0007, 0.0400, 0.0073, -0.0028, 0.1000,
+                ],
+            ),
             m(
                 4,
                 4,
@@ -613,8 +664,8 @@ pub fn darex(k: usize) -> Option<Problem> {
                 4,
                 2,
                 &[
-                    0.0037112, 0.0007361, -0.0870510, 9.3411e-6, -1.198440, -4.1378e-4,
-                    -3.192700, 9.2535e-4,
+                    0.0037112, 0.0007361, -0.0870510, 9.3411e-6, -1.198440, -4.1378e-4, -3.192700,
+                    9.2535e-4,
                 ],
             ),
             Mat::from_fn(4, 4, |i, j| if i == j { 1e-2 } else { 0.0 }),
@@ -643,7 +694,9 @@ pub fn darex(k: usize) -> Option<Problem> {
             m(
                 4,
                 4,
-                &[2., 1., 3., 6., 1., 2., 2., 5., 3., 2., 6., 11., 6., 5., 11., 22.],
+                &[
+                    2., 1., 3., 6., 1., 2., 2., 5., 3., 2., 6., 11., 6., 5., 11., 22.,
+                ],
             ),
             eye(4),
             None,
@@ -695,7 +748,16 @@ pub fn darex(k: usize) -> Option<Problem> {
                     0., 1., -1., 0., 0., 0., 0., -1., 1., 0., 0., 0., 0., 0., 0., 0.,
                 ],
             );
-            prob(id, "two 3-delay chains (singular A)", a, b, q, diag(&[3., 1.]), None, d)
+            prob(
+                id,
+                "two 3-delay chains (singular A)",
+                a,
+                b,
+                q,
+                diag(&[3., 1.]),
+                None,
+                d,
+            )
         }
         11 => {
             let a = m(
@@ -719,8 +781,8 @@ pub fn darex(k: usize) -> Option<Problem> {
                 &[
                     4.7600, -0.5701, -83.6800, 0.8790, -4.7730, -2.7300, 1.4820, -13.1200, 8.8760,
                     3.8920, -35.1300, 24.8000, 10.3400, -92.7500, 66.8000, 7.2030, -61.5900,
-                    38.3400, 4.4540, -36.8300, 20.2900, 1.9710, -15.5400, 6.9370, 3.7730,
-                    -30.2800, 14.6900,
+                    38.3400, 4.4540, -36.8300, 20.2900, 1.9710, -15.5400, 6.9370, 3.7730, -30.2800,
+                    14.6900,
                 ],
             );
             prob(

@@ -69,7 +69,11 @@ pub fn h2_norm(
 ) -> Result<f64, ControlError> {
     let w = Mat::<f64>::identity(b.ncols(), b.ncols());
     let p = covariance(a, b, w.as_ref())?;
-    Ok(output_rms(c, p.as_ref())?.iter().map(|x| x * x).sum::<f64>().sqrt())
+    Ok(output_rms(c, p.as_ref())?
+        .iter()
+        .map(|x| x * x)
+        .sum::<f64>()
+        .sqrt())
 }
 
 #[cfg(test)]

@@ -33,7 +33,12 @@ const PADE13: [f64; 14] = [
 ];
 const THETA13: f64 = 5.371920351148152;
 
-fn check(name: &'static str, a: MatRef<'_, f64>, rows: usize, cols: usize) -> Result<(), ControlError> {
+fn check(
+    name: &'static str,
+    a: MatRef<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), ControlError> {
     if a.nrows() != rows || a.ncols() != cols {
         return Err(ControlError::DimensionMismatch {
             matrix: name,
@@ -85,11 +90,43 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
     let a2 = &a * &a;
     let a4 = &a2 * &a2;
     let a6 = &a4 * &a2;
-    let u_in = lin(&[(b[13], a6.as_ref()), (b[11], a4.as_ref()), (b[9], a2.as_ref())], n, 0.0);
-    let u_tail = lin(&[(b[7], a6.as_ref()), (b[5], a4.as_ref()), (b[3], a2.as_ref())], n, b[1]);
+    let u_in = lin(
+        &[
+            (b[13], a6.as_ref()),
+            (b[11], a4.as_ref()),
+            (b[9], a2.as_ref()),
+        ],
+        n,
+        0.0,
+    );
+    let u_tail = lin(
+        &[
+            (b[7], a6.as_ref()),
+            (b[5], a4.as_ref()),
+            (b[3], a2.as_ref()),
+        ],
+        n,
+        b[1],
+    );
     let u = &a * (&a6 * &u_in + &u_tail);
-    let v_in = lin(&[(b[12], a6.as_ref()), (b[10], a4.as_ref()), (b[8], a2.as_ref())], n, 0.0);
-    let v_tail = lin(&[(b[6], a6.as_ref()), (b[4], a4.as_ref()), (b[2], a2.as_ref())], n, b[0]);
+    let v_in = lin(
+        &[
+            (b[12], a6.as_ref()),
+            (b[10], a4.as_ref()),
+            (b[8], a2.as_ref()),
+        ],
+        n,
+        0.0,
+    );
+    let v_tail = lin(
+        &[
+            (b[6], a6.as_ref()),
+            (b[4], a4.as_ref()),
+            (b[2], a2.as_ref()),
+        ],
+        n,
+        b[0],
+    );
     let v = &a6 * &v_in + &v_tail;
     let p = &v + &u;
     let q = &v - &u;
@@ -152,6 +189,9 @@ pub fn c2d_zoh(
     Ok((phi, gam))
 }
 
+/// (Qd, Rd, Nd): discrete state, input and cross weights.
+pub type SampledWeights = (Mat<f64>, Mat<f64>, Mat<f64>);
+
 /// Discrete weights (Qd, Rd, Nd) of the continuous cost ∫ xᵀQx + 2xᵀNu + uᵀRu dt over one
 /// zero-order-hold sample of length `h` (Van Loan 1978). `n = None` means N = 0.
 pub fn sampled_lqr_weights(
@@ -161,7 +201,7 @@ pub fn sampled_lqr_weights(
     r: MatRef<'_, f64>,
     nmat: Option<MatRef<'_, f64>>,
     h: f64,
-) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>), ControlError> {
+) -> Result<SampledWeights, ControlError> {
     let n = a.nrows();
     check("A", a, n, n)?;
     let m = b.ncols();

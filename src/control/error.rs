@@ -28,7 +28,9 @@ pub enum ControlError {
         found: (usize, usize),
     },
     /// A problem with no states or no inputs.
-    #[error("matrix {matrix} is empty ({rows}×{cols}); the problem needs n ≥ 1 states and m ≥ 1 inputs")]
+    #[error(
+        "matrix {matrix} is empty ({rows}×{cols}); the problem needs n ≥ 1 states and m ≥ 1 inputs"
+    )]
     Empty {
         /// Which matrix.
         matrix: &'static str,
@@ -38,7 +40,9 @@ pub enum ControlError {
         cols: usize,
     },
     /// A matrix that must be symmetric is not (beyond rounding).
-    #[error("matrix {matrix} is not symmetric: ‖M − Mᵀ‖_F = {asymmetry:e} > tolerance {tolerance:e}")]
+    #[error(
+        "matrix {matrix} is not symmetric: ‖M − Mᵀ‖_F = {asymmetry:e} > tolerance {tolerance:e}"
+    )]
     NotSymmetric {
         /// Which matrix.
         matrix: &'static str,

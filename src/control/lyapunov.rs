@@ -21,6 +21,8 @@
 //! singular — eigenvalues with λᵢ + μⱼ ≈ 0 (continuous) or λᵢ μⱼ ≈ 1 (discrete) — and is reported as
 //! [`ControlError::SingularEquation`] instead of being perturbed silently.
 #![allow(non_snake_case)]
+// Index loops mirror the block formulas (Bartels–Stewart); iterator rewrites obscure them.
+#![allow(clippy::needless_range_loop)]
 
 use super::error::ControlError;
 use faer::{Mat, MatRef};
@@ -55,8 +57,11 @@ impl RealSchur {
             });
         }
         let nm = nalgebra::DMatrix::from_fn(n, n, |i, j| m[(i, j)]);
-        let schur = nalgebra::linalg::Schur::try_new(nm, f64::EPSILON, 100 * n.max(10))
-            .ok_or(ControlError::NoConvergence { stage: "real Schur form" })?;
+        let schur = nalgebra::linalg::Schur::try_new(nm, f64::EPSILON, 100 * n.max(10)).ok_or(
+            ControlError::NoConvergence {
+                stage: "real Schur form",
+            },
+        )?;
         let (q, tt) = schur.unpack();
         let u = Mat::from_fn(n, n, |i, j| q[(i, j)]);
         let mut t = Mat::from_fn(n, n, |i, j| tt[(i, j)]);
@@ -68,7 +73,9 @@ impl RealSchur {
             let size = if two { 2 } else { 1 };
             // a subdiagonal entry directly after a 2×2 block would be an unconverged 3×3 block
             if i + size < n && size == 2 && t[(i + 2, i + 1)].abs() > 1e3 * f64::EPSILON * scale {
-                return Err(ControlError::NoConvergence { stage: "real Schur form (block structure)" });
+                return Err(ControlError::NoConvergence {
+                    stage: "real Schur form (block structure)",
+                });
             }
             blocks.push((i, size));
             i += size;

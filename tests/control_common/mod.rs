@@ -15,7 +15,12 @@ pub fn res_bound(n: usize) -> f64 {
 
 /// Sorted eigenvalues of a real matrix.
 pub fn eig_sorted(m: &Mat<f64>) -> Vec<(f64, f64)> {
-    let mut v: Vec<(f64, f64)> = m.eigenvalues().unwrap().iter().map(|z| (z.re, z.im)).collect();
+    let mut v: Vec<(f64, f64)> = m
+        .eigenvalues()
+        .unwrap()
+        .iter()
+        .map(|z| (z.re, z.im))
+        .collect();
     v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     v
 }
