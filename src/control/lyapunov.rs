@@ -264,6 +264,10 @@ fn block_solve(
         m: 2,
         v: vec![0.0; n * 2],
     };
+    // L in row-major order: the row sums below then read contiguous memory
+    let lr: Vec<f64> = (0..n)
+        .flat_map(|i| (0..n).map(move |k| l.at(i, k)))
+        .collect();
     let mut rhs = vec![0.0; n * 2];
     let mut f = vec![0.0; n * 2];
     for &(j0, bj) in &col_order {
@@ -298,13 +302,11 @@ fn block_solve(
                     }
                 }
                 Kind::Stein => {
-                    for k in 0..n {
-                        let fk = f[jj * n + k];
-                        if fk != 0.0 {
-                            for i in 0..n {
-                                rhs[jj * n + i] -= l.at(i, k) * fk;
-                            }
-                        }
+                    let fcol = &f[jj * n..(jj + 1) * n];
+                    for i in 0..n {
+                        let row = &lr[i * n..(i + 1) * n];
+                        let dot: f64 = row.iter().zip(fcol).map(|(a, b)| a * b).sum();
+                        rhs[jj * n + i] -= dot;
                     }
                 }
             }
@@ -316,15 +318,18 @@ fn block_solve(
             let mut s = [[0.0f64; 2]; 2];
             for ii in 0..bi {
                 for jj in 0..bj {
-                    let mut acc = rhs[jj * n + i0 + ii];
-                    for k in prior_rows.clone() {
-                        let src = match kind {
-                            Kind::Sylvester => y.at(k, j0 + jj),
-                            Kind::Stein => g.at(k, jj),
-                        };
-                        acc -= l.at(i0 + ii, k) * src;
-                    }
-                    s[ii][jj] = acc;
+                    let row = &lr[(i0 + ii) * n..(i0 + ii + 1) * n];
+                    let src = match kind {
+                        Kind::Sylvester => &y.v[(j0 + jj) * n..(j0 + jj + 1) * n],
+                        Kind::Stein => &g.v[jj * n..(jj + 1) * n],
+                    };
+                    let pr = prior_rows.clone();
+                    let dot: f64 = row[pr.clone()]
+                        .iter()
+                        .zip(&src[pr])
+                        .map(|(a, b)| a * b)
+                        .sum();
+                    s[ii][jj] = rhs[jj * n + i0 + ii] - dot;
                 }
             }
             // Kronecker system for the bi×bj block Z: vec index p = ii + jj*bi
