@@ -157,7 +157,7 @@ impl Induced for MatRef<'_, f64> {
     }
 }
 
-/// Zero-order-hold discretisation x[k+1] = Φ x[k] + Γ u[k] with sample time `h` (s).
+/// Zero-order-hold discretisation x(k+1) = Φ x(k) + Γ u(k) with sample time `h` (s).
 pub fn c2d_zoh(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,

@@ -1,6 +1,6 @@
 //! Kalman filter gain by the dual CARE.
 //!
-//! For ẋ = A x + B u + G w, y = C x + v, E[wwᵀ] = Qn, E[vvᵀ] = Rn, E[wvᵀ] = Nn, the steady-state
+//! For ẋ = A x + B u + G w, y = C x + v, E(wwᵀ) = Qn, E(vvᵀ) = Rn, E(wvᵀ) = Nn, the steady-state
 //! error covariance P solves
 //! A P + P Aᵀ − (P Cᵀ + G Nn) Rn⁻¹ (C P + Nnᵀ Gᵀ) + G Qn Gᵀ = 0, i.e. the CARE of
 //! (Aᵀ, Cᵀ, G Qn Gᵀ, Rn, G Nn), and the estimator gain is L = (P Cᵀ + G Nn) Rn⁻¹, with the

@@ -22,8 +22,9 @@
 //!
 //! CARE: ‖Res‖_F / (‖Q̃‖_F + 2‖Ã‖_F‖X‖_F + ‖G‖_F‖X‖_F²), Res = ÃᵀX + XÃ − XGX + Q̃.
 //!
-//! DARE (the analogous form: the sum of the norms of the terms): ‖Res‖_F / (‖Q̃‖_F + ‖X‖_F +
-//! ‖ÃᵀXÃ‖_F + ‖ÃᵀXB(R + BᵀXB)⁻¹BᵀXÃ‖_F), Res = ÃᵀXÃ − X − ÃᵀXB(R + BᵀXB)⁻¹BᵀXÃ + Q̃.
+//! DARE (the analogous form: the sum of the norms of the terms, on the caller's data so that it
+//! also applies to singular R): ‖Res‖_F / (‖Q‖_F + ‖X‖_F + ‖AᵀXA‖_F + ‖F‖_F) with
+//! F = (AᵀXB + N)(R + BᵀXB)⁻¹(BᵀXA + Nᵀ) and Res = AᵀXA − X − F + Q.
 //!
 //! ## Method
 //!
@@ -63,9 +64,26 @@
 //!      the rounding error of the computed residual: the first-order error ΔX ≈ −Ω⁻¹(Res)
 //!      (one more Newton step) plus what rounding hides.
 //!
+//! 7. **DARE with singular R ⪰ 0** (e.g. DAREX 3, R = 0): with X = X₀ + Y, X₀ = αI, the DARE for
+//!    X is exactly the DARE for Y with R' = R + BᵀX₀B, N' = N + AᵀX₀B, Q' = Q + AᵀX₀A − X₀; R' ≻ 0
+//!    when B has full rank on ker R. The precondition checked is then [[Q, N], [Nᵀ, R]] ⪰ 0.
+//!
 //! ## Preconditions
 //!
-//! (A, B) stabilisable, (Q̃, A) detectable (no unobservable mode on the stability boundary), R ≻ 0.
+//! (A, B) stabilisable, (Q̃, A) detectable (no unobservable mode on the stability boundary), R ≻ 0
+//! (DARE: R ⪰ 0 with R + BᵀXB ≻ 0).
+//!
+//! ## Accuracy on the benchmark collections
+//!
+//! See `src/control/BENCHMARKS.md` (CAREX/DAREX table against SciPy's required digits, and the
+//! solve times); the table is produced by `cargo test --release --test control_benchmarks --
+//! --nocapture`.
+//!
+//! ## Performance notes
+//!
+//! The sign iteration costs about 8 inversions of the 2n×2n matrix J·H (LBLᵀ below order 512,
+//! parallel LU above); the condition estimate adds a real Schur form of A − BK (nalgebra) and
+//! 5–9 Lyapunov solves. Set `estimate_condition: false` when only X and K are needed.
 //!
 //! ## FAQ — which modelling mistake each error usually means
 //!
