@@ -241,3 +241,42 @@ fn random_properties_large() {
         check_properties(true, n, n / 6, 7);
     }
 }
+
+#[test]
+fn dare_cross_term_matches_completed_square() {
+    // DARE with N equals the DARE of (A − BR⁻¹Nᵀ, Q − NR⁻¹Nᵀ) without N (same X), and
+    // K = (R + BᵀXB)⁻¹(BᵀXA + Nᵀ)
+    use faer::linalg::solvers::Solve;
+    let p = random_dare(5, 2, 11);
+    let nm = Mat::from_fn(5, 2, |i, j| 0.05 * ((2 * i + j) as f64).cos());
+    let with_n = solve_dare(
+        p.a.as_ref(),
+        p.b.as_ref(),
+        p.q.as_ref(),
+        p.r.as_ref(),
+        Some(nm.as_ref()),
+        &settings(),
+    )
+    .unwrap();
+    let rnt = p.r.partial_piv_lu().solve(nm.transpose());
+    let at = &p.a - &p.b * &rnt;
+    let qt = &p.q - &nm * &rnt;
+    let qt = Mat::from_fn(5, 5, |i, j| 0.5 * (qt[(i, j)] + qt[(j, i)]));
+    let without = solve_dare(
+        at.as_ref(),
+        p.b.as_ref(),
+        qt.as_ref(),
+        p.r.as_ref(),
+        None,
+        &settings(),
+    )
+    .unwrap();
+    let err = (&with_n.x - &without.x).norm_l2() / with_n.x.norm_l2();
+    let tol = 2.0 * with_n.certificate.condition_estimate * res_bound(5);
+    assert!(err <= tol, "err {err:e} tol {tol:e}");
+    let x = &with_n.x;
+    let k = (&p.r + p.b.transpose() * x * &p.b)
+        .partial_piv_lu()
+        .solve(p.b.transpose() * x * &p.a + nm.transpose());
+    assert!((&k - &with_n.k).norm_l2() <= tol * k.norm_l2().max(1.0));
+}
