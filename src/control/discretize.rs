@@ -157,7 +157,7 @@ impl Induced for MatRef<'_, f64> {
     }
 }
 
-/// Zero-order-hold discretisation x[k+1] = Φ x[k] + Γ u[k] with sample time `h` (s).
+/// Zero-order-hold discretisation x(k+1) = Φ x(k) + Γ u(k) with sample time `h` (s).
 pub fn c2d_zoh(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
@@ -189,6 +189,9 @@ pub fn c2d_zoh(
     Ok((phi, gam))
 }
 
+/// (Qd, Rd, Nd): discrete state, input and cross weights.
+pub type SampledWeights = (Mat<f64>, Mat<f64>, Mat<f64>);
+
 /// Discrete weights (Qd, Rd, Nd) of the continuous cost ∫ xᵀQx + 2xᵀNu + uᵀRu dt over one
 /// zero-order-hold sample of length `h` (Van Loan 1978). `n = None` means N = 0.
 pub fn sampled_lqr_weights(
@@ -198,7 +201,7 @@ pub fn sampled_lqr_weights(
     r: MatRef<'_, f64>,
     nmat: Option<MatRef<'_, f64>>,
     h: f64,
-) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>), ControlError> {
+) -> Result<SampledWeights, ControlError> {
     let n = a.nrows();
     check("A", a, n, n)?;
     let m = b.ncols();

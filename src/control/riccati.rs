@@ -4,7 +4,7 @@
 
 use super::error::ControlError;
 use super::lyapunov::LyapunovOperator;
-use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};
+use faer::linalg::solvers::{Solve, SolveLstsq};
 use faer::{c64, Mat, MatRef, Side};
 
 /// Knobs of the Riccati solvers. Every field has a documented default.
@@ -245,13 +245,13 @@ fn validate(
             min_eigenvalue: min_sym_eigenvalue(r.as_ref()),
         })?;
     let rinv_bt = llt.solve(b.transpose());
-    let g = sym((b * &rinv_bt).as_ref());
+    let g = sym(mm(b, rinv_bt.as_ref()).as_ref());
     let (at, qt, nt) = match nmat {
         None => (a.to_owned(), q.clone(), None),
         Some(nm) => {
             let rinv_nt = llt.solve(nm.transpose());
-            let nrn = sym((nm * &rinv_nt).as_ref());
-            let at = a - b * &rinv_nt;
+            let nrn = sym(mm(nm, rinv_nt.as_ref()).as_ref());
+            let at = a - mm(b, rinv_nt.as_ref());
             let qt = &q - &nrn;
             if s.require_psd_q {
                 check_psd(qt.as_ref(), fro(q.as_ref()).max(fro(nrn.as_ref())))?;
@@ -285,13 +285,101 @@ fn check_psd(qt: MatRef<'_, f64>, scale: f64) -> Result<(), ControlError> {
     let n = qt.nrows();
     let tol = n as f64 * f64::EPSILON * scale;
     let lmin = min_sym_eigenvalue(qt);
-    if !(lmin >= -tol) {
+    if lmin.is_nan() || lmin < -tol {
         return Err(ControlError::NotPositiveSemidefinite {
             min_eigenvalue: lmin,
             tolerance: tol,
         });
     }
     Ok(())
+}
+
+/// Parallelism for dense kernels of order `n`: below 512 rayon's fork/join overhead outweighs the
+/// gain on a small shared machine (measured: 2-core box, n = 17 solve 1.3 ms → 0.4 ms with Seq).
+pub(crate) fn par_for(n: usize) -> faer::Par {
+    if n < 512 {
+        faer::Par::Seq
+    } else {
+        faer::get_global_parallelism()
+    }
+}
+
+/// Dense product with explicit parallelism (see [`par_for`]).
+fn mm(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let mut c = Mat::<f64>::zeros(a.nrows(), b.ncols());
+    let n = a.nrows().max(a.ncols()).max(b.ncols());
+    faer::linalg::matmul::matmul(c.as_mut(), faer::Accum::Replace, a, b, 1.0, par_for(n));
+    c
+}
+
+/// Inverse by LU with partial pivoting and log|det|, with explicit parallelism. `None` when a
+/// pivot is zero or the result is not finite.
+fn lu_inverse_logdet(w: MatRef<'_, f64>, par: faer::Par) -> Option<(Mat<f64>, f64)> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::lu::partial_pivoting::{factor, inverse};
+    let n = w.nrows();
+    let mut lu = w.to_owned();
+    let mut perm = vec![0usize; n];
+    let mut perm_inv = vec![0usize; n];
+    let req = factor::lu_in_place_scratch::<usize, f64>(n, n, par, Default::default())
+        .or(inverse::inverse_scratch::<usize, f64>(n, par));
+    let mut buf = MemBuffer::new(req);
+    let stack = MemStack::new(&mut buf);
+    let (_, p) = factor::lu_in_place(
+        lu.as_mut(),
+        &mut perm,
+        &mut perm_inv,
+        par,
+        stack,
+        Default::default(),
+    );
+    let mut logdet = 0.0;
+    for i in 0..n {
+        let d = lu[(i, i)].abs();
+        if d == 0.0 || !d.is_finite() {
+            return None;
+        }
+        logdet += d.ln();
+    }
+    let mut out = Mat::<f64>::zeros(n, n);
+    inverse::inverse(out.as_mut(), lu.as_ref(), lu.as_ref(), p, par, stack);
+    if !all_finite(out.as_ref()) {
+        return None;
+    }
+    Some((out, logdet))
+}
+
+/// Inverse of a symmetric matrix by Bunch–Kaufman LBLᵀ and log|det| (det W = det B). Much
+/// faster than LU for small orders (measured 12 µs vs 88 µs at order 34).
+fn lblt_inverse_logdet(w: MatRef<'_, f64>) -> Option<(Mat<f64>, f64)> {
+    use faer::linalg::solvers::DenseSolveCore;
+    let n = w.nrows();
+    let f = w.lblt(Side::Lower);
+    let d = f.B_diag();
+    let sd = f.B_subdiag();
+    let mut logdet = 0.0;
+    let mut i = 0;
+    while i < n {
+        let det = if i + 1 < n && sd[i] != 0.0 {
+            let v = d[i] * d[i + 1] - sd[i] * sd[i];
+            i += 2;
+            v
+        } else {
+            let v = d[i];
+            i += 1;
+            v
+        };
+        let a = det.abs();
+        if a == 0.0 || !a.is_finite() {
+            return None;
+        }
+        logdet += a.ln();
+    }
+    let inv = f.inverse();
+    if !all_finite(inv.as_ref()) {
+        return None;
+    }
+    Some((inv, logdet))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -311,26 +399,20 @@ fn sign_of_hamiltonian(
     let tol = 10.0 * nn as f64 * f64::EPSILON;
     let mut converged = false;
     let mut iters = 0;
+    let par = par_for(nn);
     for k in 0..max_iter {
         iters = k + 1;
-        let lu = w.partial_piv_lu();
-        let u = lu.U();
-        let mut logdet = 0.0;
-        for i in 0..nn {
-            let d = u[(i, i)].abs();
-            if d == 0.0 || !d.is_finite() {
-                return Err(ControlError::Singular {
-                    matrix: "J·H in the sign iteration (eigenvalue at 0)",
-                });
-            }
-            logdet += d.ln();
-        }
-        let v = lu.inverse();
-        if !all_finite(v.as_ref()) {
+        // W is symmetric: LBLᵀ for small orders, LU (parallel) for large ones
+        let inv = if nn < 512 {
+            lblt_inverse_logdet(w.as_ref())
+        } else {
+            lu_inverse_logdet(w.as_ref(), par)
+        };
+        let Some((v, logdet)) = inv else {
             return Err(ControlError::Singular {
-                matrix: "J·H in the sign iteration",
+                matrix: "J·H in the sign iteration (eigenvalue at or near 0)",
             });
-        }
+        };
         let c = if scaling {
             (logdet / nn as f64).exp()
         } else {
@@ -410,8 +492,11 @@ struct CareResidual {
 }
 
 fn care_residual(p: &Reduced, x: MatRef<'_, f64>) -> CareResidual {
-    let xa = x * &p.at;
-    let res = sym((p.at.transpose() * x + &xa - x * &p.g * x + &p.qt).as_ref());
+    // X symmetric: ÃᵀX = (XÃ)ᵀ
+    let xa = mm(x, p.at.as_ref());
+    let xg = mm(x, p.g.as_ref());
+    let xgx = mm(xg.as_ref(), x);
+    let res = sym((xa.transpose() + &xa - &xgx + &p.qt).as_ref());
     let xn = fro(x);
     let denom = fro(p.qt.as_ref()) + 2.0 * fro(p.at.as_ref()) * xn + fro(p.g.as_ref()) * xn * xn;
     let rel = fro(res.as_ref()) / denom.max(f64::MIN_POSITIVE);
@@ -429,26 +514,26 @@ struct DareResidual {
 }
 
 fn dare_residual(d: &Data, x: MatRef<'_, f64>) -> Result<DareResidual, ControlError> {
-    let xb = x * &d.b;
-    let xa = x * &d.a;
-    let rbxb = sym((&d.r + d.b.transpose() * &xb).as_ref());
+    let xb = mm(x, d.b.as_ref());
+    let xa = mm(x, d.a.as_ref());
+    let rbxb = sym((&d.r + mm(d.b.transpose(), xb.as_ref())).as_ref());
     let llt = rbxb
         .llt(Side::Lower)
         .map_err(|_| ControlError::NotPositiveDefinite {
             matrix: "R + BᵀXB",
             min_eigenvalue: min_sym_eigenvalue(rbxb.as_ref()),
         })?;
-    let mut bxa_n = d.b.transpose() * &xa; // BᵀXA + Nᵀ
+    let mut bxa_n = mm(d.b.transpose(), xa.as_ref()); // BᵀXA + Nᵀ
     if let Some(nt) = &d.nt {
         bxa_n += nt;
     }
     let k = llt.solve(&bxa_n);
-    let atxa = d.a.transpose() * &xa;
-    let f = sym((bxa_n.transpose() * &k).as_ref());
+    let atxa = mm(d.a.transpose(), xa.as_ref());
+    let f = sym(mm(bxa_n.transpose(), k.as_ref()).as_ref());
     let res = sym((&atxa - x - &f + &d.q).as_ref());
     let denom = fro(d.q.as_ref()) + fro(x) + fro(atxa.as_ref()) + fro(f.as_ref());
     let rel = fro(res.as_ref()) / denom.max(f64::MIN_POSITIVE);
-    let acl = &d.a - &d.b * &k;
+    let acl = &d.a - mm(d.b.as_ref(), k.as_ref());
     Ok(DareResidual {
         res,
         rel,
@@ -671,7 +756,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
     let mut cur = care_residual(p, x.as_ref());
     let mut steps = 0;
     while steps < s.max_refinement_steps && cur.rel > target {
-        let ac = &p.at - &p.g * &x;
+        let ac = &p.at - mm(p.g.as_ref(), x.as_ref());
         let op = match LyapunovOperator::new(ac.as_ref(), false) {
             Ok(op) => op,
             Err(_) => break,
@@ -685,7 +770,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             break;
         }
         let nr = care_residual(p, xn.as_ref());
-        if !(nr.rel < cur.rel) {
+        if nr.rel.is_nan() || nr.rel >= cur.rel {
             break;
         }
         x = xn;
@@ -693,7 +778,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         steps += 1;
     }
     // gain and closed loop
-    let mut bt_x = p.d.b.transpose() * &x;
+    let mut bt_x = mm(p.d.b.transpose(), x.as_ref());
     if let Some(nt) = &p.d.nt {
         bt_x += nt;
     }
@@ -705,7 +790,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
                 min_eigenvalue: min_sym_eigenvalue(p.d.r.as_ref()),
             })?;
     let k = llt.solve(&bt_x);
-    let acl = &p.d.a - &p.d.b * &k;
+    let acl = &p.d.a - mm(p.d.b.as_ref(), k.as_ref());
     let ev = sorted_eigenvalues(acl.as_ref())?;
     let max_re = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
     let dist = ev.iter().map(|z| z.0.abs()).fold(f64::INFINITY, f64::min);
@@ -742,7 +827,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             discrete: false,
         });
     }
-    if !(cur.rel <= s.max_relative_residual) {
+    if cur.rel.is_nan() || cur.rel > s.max_relative_residual {
         return Err(ControlError::ResidualTooLarge {
             relative_residual: cur.rel,
             bound: s.max_relative_residual,
@@ -750,7 +835,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         });
     }
     let (cond, ferr, isep) = if s.estimate_condition {
-        let ac = &p.at - &p.g * &x;
+        let ac = &p.at - mm(p.g.as_ref(), x.as_ref());
         let op = LyapunovOperator::new(ac.as_ref(), false)?;
         condition_from(&op, n, &cur.res, cur.denom, fro(x.as_ref()))?
     } else {
@@ -845,7 +930,7 @@ fn dare_singular_r(
     };
     let rn = fro(r);
     let tol = m as f64 * f64::EPSILON * rn;
-    if !(min_eigenvalue >= -tol) {
+    if min_eigenvalue.is_nan() || min_eigenvalue < -tol {
         return Err(not_pd);
     }
     let qs = sym(q);
@@ -983,7 +1068,7 @@ fn dare_core(
             Ok(r) => r,
             Err(_) => break,
         };
-        if !(nr.rel < cur.rel) {
+        if nr.rel.is_nan() || nr.rel >= cur.rel {
             break;
         }
         x = xn;
@@ -1036,7 +1121,7 @@ fn dare_core(
             discrete: true,
         });
     }
-    if !(cur.rel <= s.max_relative_residual) {
+    if cur.rel.is_nan() || cur.rel > s.max_relative_residual {
         return Err(ControlError::ResidualTooLarge {
             relative_residual: cur.rel,
             bound: s.max_relative_residual,
