@@ -1,0 +1,268 @@
+//! Householder reduction to upper Hessenberg form and the O(n²) shifted Hessenberg solve
+//! (Laub 1981). Private: the public entry points are in `freqresp` and `margins`.
+use faer::{c64, Mat};
+
+/// Reduce `a` (n × n, row-major copy returned) to upper Hessenberg form `H = Uᵀ A U` by
+/// Householder reflections applied from both sides. Returns `(H, U)` as row-major vectors.
+pub(crate) fn hessenberg(a: &Mat<f64>) -> (Vec<f64>, Vec<f64>) {
+    let n = a.nrows();
+    let mut h: Vec<f64> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
+    let mut u = vec![0.0; n * n];
+    for i in 0..n {
+        u[i * n + i] = 1.0;
+    }
+    let mut v = vec![0.0; n];
+    for k in 0..n.saturating_sub(2) {
+        // x = H[k+1.., k]; reflector P = I - beta v vᵀ with P x = -sign(x0)‖x‖ e1.
+        let norm = (k + 1..n).map(|i| h[i * n + k].powi(2)).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        let x0 = h[(k + 1) * n + k];
+        let alpha = if x0 >= 0.0 { -norm } else { norm };
+        for i in k + 1..n {
+            v[i] = h[i * n + k];
+        }
+        v[k + 1] -= alpha;
+        let vnorm2: f64 = (k + 1..n).map(|i| v[i] * v[i]).sum();
+        if vnorm2 == 0.0 {
+            continue;
+        }
+        let beta = 2.0 / vnorm2;
+        // Left: H[k+1.., j] -= beta v (vᵀ H[k+1.., j]) for j >= k.
+        for j in k..n {
+            let s: f64 = (k + 1..n).map(|i| v[i] * h[i * n + j]).sum::<f64>() * beta;
+            for i in k + 1..n {
+                h[i * n + j] -= s * v[i];
+            }
+        }
+        // Right: H[i, k+1..] -= beta (H[i, k+1..] v) vᵀ for all rows; same on U.
+        for mat in [&mut h, &mut u] {
+            for i in 0..n {
+                let row = &mut mat[i * n..(i + 1) * n];
+                let s: f64 = (k + 1..n).map(|j| row[j] * v[j]).sum::<f64>() * beta;
+                for j in k + 1..n {
+                    row[j] -= s * v[j];
+                }
+            }
+        }
+        // Exact zeros below the subdiagonal.
+        h[(k + 1) * n + k] = alpha;
+        for i in k + 2..n {
+            h[i * n + k] = 0.0;
+        }
+    }
+    (h, u)
+}
+
+/// A system in Hessenberg coordinates, ready for repeated evaluation of `C (sI - A)⁻¹ B + D`.
+#[derive(Debug, Clone)]
+pub(crate) struct HessSystem {
+    pub n: usize,
+    pub m: usize,
+    pub p: usize,
+    /// Upper Hessenberg H, row-major n × n.
+    h: Vec<f64>,
+    /// Uᵀ B, row-major n × m.
+    bt: Vec<f64>,
+    /// C U, row-major p × n.
+    ct: Vec<f64>,
+    /// D, row-major p × m.
+    d: Vec<f64>,
+}
+
+/// Scratch space for one evaluation (reused along a frequency sweep).
+pub(crate) struct Scratch {
+    m: Vec<c64>,
+    x: Vec<c64>,
+}
+
+impl HessSystem {
+    /// Reduce once (dimensions must already be checked).
+    pub fn new(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>) -> Self {
+        let n = a.nrows();
+        let m = b.ncols();
+        let p = c.nrows();
+        let (h, u) = hessenberg(a);
+        let mut bt = vec![0.0; n * m];
+        for i in 0..n {
+            for j in 0..m {
+                bt[i * m + j] = (0..n).map(|k| u[k * n + i] * b[(k, j)]).sum();
+            }
+        }
+        let mut ct = vec![0.0; p * n];
+        for i in 0..p {
+            for j in 0..n {
+                ct[i * n + j] = (0..n).map(|k| c[(i, k)] * u[k * n + j]).sum();
+            }
+        }
+        let dd = (0..p * m).map(|k| d[(k / m, k % m)]).collect();
+        Self {
+            n,
+            m,
+            p,
+            h,
+            bt,
+            ct,
+            d: dd,
+        }
+    }
+
+    pub fn scratch(&self) -> Scratch {
+        Scratch {
+            m: vec![c64::new(0.0, 0.0); self.n * self.n],
+            x: vec![c64::new(0.0, 0.0); self.n * self.m],
+        }
+    }
+
+    /// Evaluate `G(s)` into `out` (row-major p × m). Returns `Err(pivot)` when `sI - H` is
+    /// exactly singular (s is an eigenvalue to working precision of the elimination).
+    pub fn eval_into(&self, s: c64, sc: &mut Scratch, out: &mut [c64]) -> Result<(), usize> {
+        let (n, m, p) = (self.n, self.m, self.p);
+        let mm = &mut sc.m;
+        let x = &mut sc.x;
+        // M = sI - H (upper Hessenberg part only is ever read).
+        for i in 0..n {
+            let lo = i.saturating_sub(1);
+            for j in lo..n {
+                mm[i * n + j] = c64::new(-self.h[i * n + j], 0.0);
+            }
+            mm[i * n + i] += s;
+        }
+        for (xi, bi) in x.iter_mut().zip(&self.bt) {
+            *xi = c64::new(*bi, 0.0);
+        }
+        // Elimination with partial pivoting between rows k and k+1.
+        for k in 0..n.saturating_sub(1) {
+            let piv = mm[k * n + k];
+            let sub = mm[(k + 1) * n + k];
+            if sub.norm_sqr() > piv.norm_sqr() {
+                for j in k..n {
+                    mm.swap(k * n + j, (k + 1) * n + j);
+                }
+                for j in 0..m {
+                    x.swap(k * m + j, (k + 1) * m + j);
+                }
+            }
+            let piv = mm[k * n + k];
+            if piv.norm_sqr() == 0.0 {
+                return Err(k);
+            }
+            let l = mm[(k + 1) * n + k] / piv;
+            if l.norm_sqr() != 0.0 {
+                let (top, bot) = mm.split_at_mut((k + 1) * n);
+                let rk = &top[k * n..k * n + n];
+                let rk1 = &mut bot[..n];
+                for j in k + 1..n {
+                    rk1[j] -= l * rk[j];
+                }
+                let (xt, xb) = x.split_at_mut((k + 1) * m);
+                for j in 0..m {
+                    xb[j] -= l * xt[k * m + j];
+                }
+            }
+        }
+        // Back substitution with the upper triangle.
+        for i in (0..n).rev() {
+            let piv = mm[i * n + i];
+            if piv.norm_sqr() == 0.0 {
+                return Err(i);
+            }
+            let inv = piv.inv();
+            let (xt, xb) = x.split_at_mut((i + 1) * m);
+            let xi = &mut xt[i * m..];
+            for jj in i + 1..n {
+                let hij = mm[i * n + jj];
+                let xr = &xb[(jj - i - 1) * m..(jj - i) * m];
+                for c in 0..m {
+                    xi[c] -= hij * xr[c];
+                }
+            }
+            for c in 0..m {
+                xi[c] *= inv;
+            }
+        }
+        // G = Ct X + D.
+        for i in 0..p {
+            for j in 0..m {
+                out[i * m + j] = c64::new(self.d[i * m + j], 0.0);
+            }
+            for k in 0..n {
+                let cik = self.ct[i * n + k];
+                if cik != 0.0 {
+                    let xr = &x[k * m..(k + 1) * m];
+                    for j in 0..m {
+                        out[i * m + j] += xr[j] * cik;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Convenience: evaluate one entry (allocates scratch).
+    pub fn eval_entry(&self, s: c64, out: usize, inp: usize) -> Option<c64> {
+        let mut sc = self.scratch();
+        let mut g = vec![c64::new(0.0, 0.0); self.p * self.m];
+        self.eval_into(s, &mut sc, &mut g).ok()?;
+        Some(g[out * self.m + inp])
+    }
+
+    /// Evaluate the full matrix (allocates).
+    pub fn eval(&self, s: c64) -> Option<Vec<c64>> {
+        let mut sc = self.scratch();
+        let mut g = vec![c64::new(0.0, 0.0); self.p * self.m];
+        self.eval_into(s, &mut sc, &mut g).ok()?;
+        Some(g)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn hessenberg_is_similarity_and_orthogonal() {
+        let n = 7;
+        let a = Mat::from_fn(n, n, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 - 5.0 + (i as f64) * 0.1
+        });
+        let (h, u) = hessenberg(&a);
+        let anorm = (0..n * n)
+            .map(|k| a[(k / n, k % n)].powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let tol = 64.0 * n as f64 * f64::EPSILON * anorm;
+        // U H Uᵀ = A and UᵀU = I; H zero below the subdiagonal.
+        for i in 0..n {
+            for j in 0..n {
+                let mut s = 0.0;
+                let mut o = 0.0;
+                for k in 0..n {
+                    for l in 0..n {
+                        s += u[i * n + k] * h[k * n + l] * u[j * n + l];
+                    }
+                    o += u[k * n + i] * u[k * n + j];
+                }
+                let e = (s - a[(i, j)]).abs();
+                assert!(
+                    e <= tol,
+                    "A reconstruction ({i},{j}): error {e:e} > tol {tol:e}"
+                );
+                let want = if i == j { 1.0 } else { 0.0 };
+                let e2 = (o - want).abs();
+                let tol2 = 64.0 * n as f64 * f64::EPSILON;
+                assert!(
+                    e2 <= tol2,
+                    "UᵀU ({i},{j}) = {o}, expected {want}, tol {tol2:e}"
+                );
+                if i > j + 1 {
+                    assert!(
+                        h[i * n + j] == 0.0,
+                        "H({i},{j}) = {} not zero",
+                        h[i * n + j]
+                    );
+                }
+            }
+        }
+    }
+}
