@@ -52,6 +52,7 @@ pub struct FrequencyResponse {
     /// Values, row-major per frequency: `values[k·p·m + i·m + j] = G_ij(jω_k)`.
     values: Vec<c64>,
     eval: Arc<Evaluator>,
+    structure: Arc<Structure>,
 }
 
 impl FrequencyResponse {
@@ -83,27 +84,178 @@ impl FrequencyResponse {
             .map(|x| 20.0 * x.log10())
             .collect()
     }
-    /// Continuous phase in degrees, tracked from the first grid frequency (whose value is the
-    /// principal argument in (−180°, 180°]). Between grid points the phase is followed by
-    /// adaptive geometric bisection (extra evaluations of the exact response) until each sub-step
-    /// is below 30° and consistent, so a coarse grid yields the same values as a fine one. Where
-    /// the response is exactly zero the phase is held.
+    /// Continuous phase in degrees, anchored in the pole/zero structure (argument principle).
+    ///
+    /// With the poles λ of `A` and the transmission zeros z of channel (out, inp) (finite
+    /// generalised eigenvalues of the pencil `[[A, b], [c, d]] − s·diag(I, 0)`), the structural
+    /// phase `Σ arg(s − z) − Σ arg(s − λ)` is summed with each factor on its continuous branch
+    /// along the imaginary axis (or the unit circle), so every grid point is computed on its own
+    /// and the result cannot depend on how coarse the grid is. The computed response then corrects
+    /// it pointwise by the principal difference, which is ≈ 0 (it absorbs rounding in the zeros).
+    /// The constant offset is the sign of the gain: 0° or −180° (a negative gain reads −180°).
+    /// Where the response is exactly zero the structural value is used. If an eigenvalue
+    /// computation fails, the phase falls back to continuity tracking from the first grid point
+    /// by adaptive geometric bisection.
     pub fn phase_deg_unwrapped(&self, out: usize, inp: usize) -> Vec<f64> {
         let n = self.omega.len();
-        let mut ph = Vec::with_capacity(n);
-        if n == 0 {
-            return ph;
+        let g = self.channel(out, inp);
+        let ok = |v: &c64| v.is_finite() && v.norm() > 0.0;
+        let Some(k0) = g.iter().position(ok) else {
+            return vec![0.0; n];
+        };
+        if let Some(sp) = self
+            .structure
+            .phase(out, inp, self.eval.domain, &self.omega)
+        {
+            let mut c = wrap_pi(g[k0].arg() - sp[k0]);
+            if c > std::f64::consts::FRAC_PI_2 {
+                c -= std::f64::consts::TAU;
+            }
+            return (0..n)
+                .map(|k| {
+                    let base = sp[k] + c;
+                    let corr = if ok(&g[k]) {
+                        wrap_pi(g[k].arg() - base)
+                    } else {
+                        0.0
+                    };
+                    (base + corr).to_degrees()
+                })
+                .collect();
         }
-        let g0 = self.value(0, out, inp);
-        let mut acc = if g0.norm() > 0.0 { g0.arg() } else { 0.0 };
+        let mut ph = Vec::with_capacity(n);
+        let mut acc = if ok(&g[0]) { g[0].arg() } else { 0.0 };
         ph.push(acc.to_degrees());
         for k in 1..n {
-            let (ga, gb) = (self.value(k - 1, out, inp), self.value(k, out, inp));
             let f = |w: f64| self.eval.entry(w, out, inp);
-            acc += track(&f, self.omega[k - 1], ga, self.omega[k], gb, 0);
+            acc += track(&f, self.omega[k - 1], g[k - 1], self.omega[k], g[k], 0);
             ph.push(acc.to_degrees());
         }
         ph
+    }
+}
+
+/// Reduce an angle to [−π, π].
+fn wrap_pi(x: f64) -> f64 {
+    x - std::f64::consts::TAU * (x / std::f64::consts::TAU).round()
+}
+
+/// The original matrices, kept for the pole/zero phase anchoring.
+#[derive(Debug, Clone)]
+pub(crate) struct Structure {
+    a: Mat<f64>,
+    b: Mat<f64>,
+    c: Mat<f64>,
+    d: Mat<f64>,
+}
+
+/// Phase of `(s − r)` on a continuous branch along the evaluation path.
+///
+/// Branch convention for factors outside the stability region (Re r > 0, or |r| > 1): a zero
+/// factor carries −180° and a pole factor +180° at its base point, so that each such factor
+/// contributes a −180° "sign" to G, as a negative gain does (e.g. 1/(s − 1) runs from −180° to
+/// −90°, (s − 2) from −180° to −270°).
+fn factor_phase(domain: Domain, r: c64, omega: f64, zero: bool) -> f64 {
+    let pi = if zero {
+        -std::f64::consts::PI
+    } else {
+        std::f64::consts::PI
+    };
+    match domain {
+        Domain::Continuous => {
+            let s = c64::new(0.0, omega);
+            if r.re > 0.0 {
+                // jω − r has negative real part: arg = ±π + Arg(r − jω), Arg in (−π/2, π/2).
+                pi + (r - s).arg()
+            } else {
+                (s - r).arg()
+            }
+        }
+        Domain::Discrete { h } => {
+            let th = omega * h;
+            let z = c64::new(th.cos(), th.sin());
+            let rn = r.norm();
+            if rn < 1.0 {
+                // z − r = z (1 − r z̄), Re(1 − r z̄) > 0.
+                th + (c64::new(1.0, 0.0) - r * z.conj()).arg()
+            } else if rn > 1.0 {
+                // z − r = −r (1 − z/r), Re(1 − z/r) > 0.
+                // arg(−r) on the branch (−2π, 0] for zeros, [0, 2π) for poles.
+                let mut base = (-r).arg();
+                if zero && base > 0.0 {
+                    base -= std::f64::consts::TAU;
+                } else if !zero && base < 0.0 {
+                    base += std::f64::consts::TAU;
+                }
+                base + (c64::new(1.0, 0.0) - z / r).arg()
+            } else {
+                (z - r).arg()
+            }
+        }
+    }
+}
+
+impl Structure {
+    /// Poles and finite zeros of channel (out, inp); `None` if an eigen solve fails.
+    fn poles_zeros(&self, out: usize, inp: usize) -> Option<(Vec<c64>, Vec<c64>)> {
+        let n = self.a.nrows();
+        if n == 0 {
+            return Some((Vec::new(), Vec::new()));
+        }
+        let poles = self.a.eigenvalues().ok()?;
+        let fro = |m: &Mat<f64>| m.norm_l2();
+        let an = fro(&self.a).max(f64::MIN_POSITIVE);
+        let bn = (0..n).map(|i| self.b[(i, inp)].powi(2)).sum::<f64>().sqrt();
+        let cn = (0..n).map(|j| self.c[(out, j)].powi(2)).sum::<f64>().sqrt();
+        // Zeros are invariant under scaling b and c; balance them against ‖A‖.
+        let sb = if bn > 0.0 { an / bn } else { 1.0 };
+        let sc = if cn > 0.0 { an / cn } else { 1.0 };
+        let m = Mat::from_fn(n + 1, n + 1, |i, j| match (i < n, j < n) {
+            (true, true) => self.a[(i, j)],
+            (true, false) => self.b[(i, inp)] * sb,
+            (false, true) => self.c[(out, j)] * sc,
+            (false, false) => self.d[(out, inp)] * sb * sc,
+        });
+        let e = Mat::from_fn(n + 1, n + 1, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
+        let ge = m.generalized_eigen(&e).ok()?;
+        let (sa, sbv) = (ge.S_a(), ge.S_b());
+        let mn = fro(&m);
+        // Finite iff |α/β| ≤ ‖M‖_F/√ε: infinite eigenvalues come out with |β| ~ ε‖E‖, so their
+        // ratio is ~‖M‖/ε; pairs with α ≈ β ≈ 0 (a singular pencil) are dropped.
+        let tiny = f64::EPSILON * mn;
+        let zeros = (0..n + 1)
+            .filter_map(|i| {
+                let (al, be) = (sa[i], sbv[i]);
+                if al.norm() <= tiny && be.norm() <= f64::EPSILON {
+                    return None;
+                }
+                if be.norm() * mn / f64::EPSILON.sqrt() < al.norm() || be.norm() == 0.0 {
+                    return None;
+                }
+                let z = al / be;
+                z.is_finite().then_some(z)
+            })
+            .collect();
+        Some((poles, zeros))
+    }
+
+    fn phase(&self, out: usize, inp: usize, domain: Domain, omegas: &[f64]) -> Option<Vec<f64>> {
+        let (poles, zeros) = self.poles_zeros(out, inp)?;
+        Some(
+            omegas
+                .iter()
+                .map(|&w| {
+                    zeros
+                        .iter()
+                        .map(|&z| factor_phase(domain, z, w, true))
+                        .sum::<f64>()
+                        - poles
+                            .iter()
+                            .map(|&p| factor_phase(domain, p, w, false))
+                            .sum::<f64>()
+                })
+                .collect(),
+        )
     }
 }
 
@@ -158,6 +310,7 @@ fn check_omegas(omegas: &[f64]) -> Result<(), AnalysisError> {
 
 pub(crate) fn sweep(
     ev: Arc<Evaluator>,
+    structure: Arc<Structure>,
     omegas: &[f64],
 ) -> Result<FrequencyResponse, AnalysisError> {
     let (p, m) = (ev.sys.p, ev.sys.m);
@@ -193,6 +346,7 @@ pub(crate) fn sweep(
         sample_time,
         values,
         eval: ev,
+        structure,
     })
 }
 
@@ -217,7 +371,13 @@ pub fn frequency_response(
         sys: HessSystem::new(a, b, c, d),
         domain: Domain::Continuous,
     });
-    sweep(ev, omegas)
+    let st = Arc::new(Structure {
+        a: a.clone(),
+        b: b.clone(),
+        c: c.clone(),
+        d: d.clone(),
+    });
+    sweep(ev, st, omegas)
 }
 
 /// Discrete-time response `G(z) = C (zI − Φ)⁻¹ Γ + D` on the unit circle, `z = e^{jωh}`, for a
@@ -243,5 +403,11 @@ pub fn discrete_frequency_response(
         sys: HessSystem::new(phi, gamma, c, d),
         domain: Domain::Discrete { h },
     });
-    sweep(ev, omegas)
+    let st = Arc::new(Structure {
+        a: phi.clone(),
+        b: gamma.clone(),
+        c: c.clone(),
+        d: d.clone(),
+    });
+    sweep(ev, st, omegas)
 }
