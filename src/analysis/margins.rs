@@ -279,13 +279,15 @@ pub(crate) fn scalar_margins(
 }
 
 /// Supremum of `g` over the band: grid, then golden-section refinement around the five largest
-/// local maxima. Extra exact points (e.g. ω = 0) are included as candidates.
+/// local maxima. Extra exact points (e.g. ω = 0) are included as candidates, and so is
+/// `at_infinity`, the known limit as ω → ∞ (reported at the upper band edge `hi`).
 fn sup_over_band(
     g: &(dyn Fn(f64) -> Option<f64> + Sync),
     lo: f64,
     hi: f64,
     ppd: usize,
     extra: &[f64],
+    at_infinity: Option<f64>,
 ) -> Option<(f64, f64)> {
     let grid = log_grid(lo, hi, ppd);
     let vals: Vec<f64> = grid
@@ -326,6 +328,9 @@ fn sup_over_band(
         if let Some(v) = g(w) {
             consider(w, v);
         }
+    }
+    if let Some(v) = at_infinity {
+        consider(hi, v);
     }
     best
 }
@@ -563,8 +568,18 @@ fn lat_impl(
         }
         let g = |w: f64| f(w).map(|l| (c64::new(1.0, 0.0) / (l + 1.0) - 0.5).norm());
         let extra: Vec<f64> = rp.iter().map(|p| p.0).collect();
-        let (w, peak) =
-            sup_over_band(&g, lo, hi, settings.points_per_decade, &extra).unwrap_or((0.0, 0.0));
+        // Continuous loops are strictly proper: S(∞) = 1, |S − ½| → ½. On the unit circle the
+        // band ends at the Nyquist frequency, which is on the grid.
+        let infinity_limit = matches!(domain, Domain::Continuous).then_some(0.5);
+        let (w, peak) = sup_over_band(
+            &g,
+            lo,
+            hi,
+            settings.points_per_decade,
+            &extra,
+            infinity_limit,
+        )
+        .unwrap_or((0.0, 0.0));
         let disk = DiskMargin::from_peak(peak, w, true, is_stable);
         out.push(ChannelMargins {
             channel: i,
@@ -709,7 +724,8 @@ fn mimo_setup(
 /// Multi-loop (simultaneous, all channels) balanced disk margin of the continuous loop
 /// `L(s) = K (sI − A)⁻¹ B` broken at the plant input: `α = 1 / sup_ω μ̄(S − I/2)` with μ̄ the
 /// D-scaled upper bound of [`DiskMargin::exact`]'s documentation — a guaranteed lower bound on
-/// the disk margin (exact for one channel).
+/// the disk margin (exact for one channel). A peak approached only as ω → ∞ (S → I) is reported
+/// at the upper band edge.
 pub fn multiloop_disk_margin(
     a: &Mat<f64>,
     b: &Mat<f64>,
@@ -729,8 +745,9 @@ pub fn multiloop_disk_margin(
         }
         mu_upper_bound(&s, m)
     };
-    let (w, peak) =
-        sup_over_band(&g, lo, hi, settings.points_per_decade, &[0.0]).unwrap_or((0.0, 0.0));
+    // Strictly proper loop: S(∞) = I, μ(I/2) = ½ (approached as ω → ∞).
+    let (w, peak) = sup_over_band(&g, lo, hi, settings.points_per_decade, &[0.0], Some(0.5))
+        .unwrap_or((0.0, 0.0));
     Ok(DiskMargin::from_peak(peak, w, m == 1, is_stable))
 }
 
@@ -752,8 +769,9 @@ pub fn return_difference(
         }
         singular_values(&l, m)?.last().map(|s| -s)
     };
+    // Strictly proper loop: σ_min(I + L(∞)) = 1.
     Ok(
-        sup_over_band(&g, lo, hi, settings.points_per_decade, &[0.0]).map(|(w, v)| {
+        sup_over_band(&g, lo, hi, settings.points_per_decade, &[0.0], Some(-1.0)).map(|(w, v)| {
             ReturnDifference {
                 value: -v,
                 omega: w,
