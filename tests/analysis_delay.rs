@@ -83,9 +83,10 @@ fn pade_delay_lowers_phase_margin_by_omega_c_tau() {
     let s = MarginSettings::default();
     let base = &loop_at_a_time_margins(&a, &b, &k, &s).unwrap()[0].margins;
     let (tau, order) = (0.1, 5);
-    let (aa, ba, ka) = with_input_delay_pade(&a, &b, &k, tau, order).unwrap();
-    assert_eq!(aa.nrows(), 3 + order);
-    let del = &loop_at_a_time_margins(&aa, &ba, &ka, &s).unwrap()[0].margins;
+    let pl = with_input_delay_pade(&a, &b, &k, tau, order).unwrap();
+    assert_eq!(pl.a.nrows(), 3 + order);
+    assert_eq!(pl.delay_states, order);
+    let del = &loop_at_a_time_margins(&pl.a, &pl.b, &pl.k, &s).unwrap()[0].margins;
     let (p0, p1) = (base.phase.unwrap(), del.phase.unwrap());
     let tol_w = 1e-9 * p0.omega;
     assert!(

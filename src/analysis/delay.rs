@@ -68,8 +68,21 @@ pub fn pade(tau: f64, order: usize) -> Result<StateSpace, AnalysisError> {
     })
 }
 
+/// A continuous state-feedback loop `u = −K x`, `ẋ = A x + B u`, with Padé delay states appended.
+#[derive(Debug, Clone)]
+pub struct PadeLoop {
+    /// Augmented state matrix.
+    pub a: Mat<f64>,
+    /// Augmented input matrix.
+    pub b: Mat<f64>,
+    /// Augmented gain `[K 0]`.
+    pub k: Mat<f64>,
+    /// Number of delay states (m × order).
+    pub delay_states: usize,
+}
+
 /// Insert a Padé delay block of order `order` and delay `tau` (s) in every input channel of the
-/// state-feedback loop `u = −K x`, `ẋ = A x + B u`. Returns `(A_aug, B_aug, K_aug)` with the
+/// state-feedback loop `u = −K x`, `ẋ = A x + B u`. Returns `A_aug, B_aug, K_aug` with the
 /// augmented state `[x; z]` (z: the m Padé blocks' states, channel by channel) and
 /// `K_aug = [K 0]`, ready for [`crate::analysis::loop_at_a_time_margins`] (the loop is broken at
 /// the controller output, ahead of the delay).
@@ -79,7 +92,7 @@ pub fn with_input_delay_pade(
     k: &Mat<f64>,
     tau: f64,
     order: usize,
-) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>), AnalysisError> {
+) -> Result<PadeLoop, AnalysisError> {
     check_abk(a, b, k)?;
     let p = pade(tau, order)?;
     let (n, m, q) = (a.nrows(), b.ncols(), p.nstates());
@@ -107,7 +120,12 @@ pub fn with_input_delay_pade(
         }
     }
     let ka = Mat::from_fn(m, na, |i, j| if j < n { k[(i, j)] } else { 0.0 });
-    Ok((aa, ba, ka))
+    Ok(PadeLoop {
+        a: aa,
+        b: ba,
+        k: ka,
+        delay_states: m * q,
+    })
 }
 
 /// Matrix exponential by scaling and squaring with the diagonal [6/6] Padé approximant

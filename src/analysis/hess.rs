@@ -178,8 +178,8 @@ impl HessSystem {
                     xi[c] -= hij * xr[c];
                 }
             }
-            for c in 0..m {
-                xi[c] *= inv;
+            for v in xi.iter_mut().take(m) {
+                *v *= inv;
             }
         }
         // G = Ct X + D.

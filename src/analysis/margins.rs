@@ -298,8 +298,9 @@ fn sup_over_band(
         .filter(|&k| {
             let v = vals[k];
             v.is_finite()
-                && (k == 0 || !(vals[k - 1] > v))
-                && (k + 1 == grid.len() || !(vals[k + 1] > v))
+                && (k == 0 || vals[k - 1].partial_cmp(&v) != Some(std::cmp::Ordering::Greater))
+                && (k + 1 == grid.len()
+                    || vals[k + 1].partial_cmp(&v) != Some(std::cmp::Ordering::Greater))
         })
         .collect();
     peaks.sort_by(|&a, &b| vals[b].total_cmp(&vals[a]));
@@ -778,4 +779,71 @@ pub fn return_difference(
             }
         }),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn d_scaling_recovers_mu_of_a_badly_scaled_2x2() {
+        // M = [[0, 100], [0.01, 0]]: σ̄(M) = 100, but μ over diagonal Δ is ρ(M) = 1 (for 2×2
+        // the D-scaled bound is exact); Osborne's scaling balances M to [[0, 1], [1, 0]].
+        let z = c64::new(0.0, 0.0);
+        let m = [z, c64::new(100.0, 0.0), c64::new(0.01, 0.0), z];
+        let mu = mu_upper_bound(&m, 2).unwrap();
+        let tol = 16.0 * f64::EPSILON;
+        assert!((mu - 1.0).abs() <= tol, "μ̄ = {mu}, expected 1, tol {tol:e}");
+    }
+
+    #[test]
+    fn mu_bound_lies_between_spectral_radius_and_largest_singular_value() {
+        // Deterministic pseudo-random complex 4×4 matrices.
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for _ in 0..20 {
+            let m: Vec<c64> = (0..16).map(|_| c64::new(rnd(), rnd())).collect();
+            let mu = mu_upper_bound(&m, 4).unwrap();
+            let smax = singular_values(&m, 4).unwrap()[0];
+            let rho = Mat::<c64>::from_fn(4, 4, |i, j| m[i * 4 + j])
+                .eigenvalues()
+                .unwrap()
+                .iter()
+                .map(|l| l.norm())
+                .fold(0.0, f64::max);
+            let tol = 64.0 * f64::EPSILON * smax;
+            assert!(mu <= smax + tol, "μ̄ = {mu} > σ̄ = {smax}");
+            assert!(
+                mu >= rho - tol,
+                "μ̄ = {mu} < ρ = {rho}: not an upper bound on μ"
+            );
+        }
+    }
+
+    #[test]
+    fn small_inverse_is_an_inverse() {
+        let a = vec![
+            c64::new(2.0, 1.0),
+            c64::new(0.5, 0.0),
+            c64::new(-1.0, 3.0),
+            c64::new(0.0, -1.0),
+        ];
+        let inv = inverse(a.clone(), 2).unwrap();
+        for i in 0..2 {
+            for j in 0..2 {
+                let s: c64 = (0..2).map(|k| a[i * 2 + k] * inv[k * 2 + j]).sum();
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!(
+                    (s - want).norm() <= 16.0 * f64::EPSILON,
+                    "(A A⁻¹)[{i},{j}] = {s}"
+                );
+            }
+        }
+        assert!(inverse(vec![c64::new(0.0, 0.0); 4], 2).is_none());
+    }
 }

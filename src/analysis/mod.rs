@@ -79,7 +79,7 @@ mod roots;
 
 #[allow(unused_imports)] // crate-private ZOH helpers, kept for dedupe with control::c2d_zoh
 pub(crate) use delay::{expm, zoh};
-pub use delay::{pade, sampled_loop, with_input_delay_pade, SampledLoop};
+pub use delay::{pade, sampled_loop, with_input_delay_pade, PadeLoop, SampledLoop, MAX_PADE_ORDER};
 pub use freqresp::{discrete_frequency_response, frequency_response, FrequencyResponse};
 pub use margins::{
     discrete_loop_at_a_time_margins, discrete_siso_margins, loop_at_a_time_margins,
