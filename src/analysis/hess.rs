@@ -153,12 +153,12 @@ impl HessSystem {
                 let (top, bot) = mm.split_at_mut((k + 1) * n);
                 let rk = &top[k * n..k * n + n];
                 let rk1 = &mut bot[..n];
-                for j in k + 1..n {
-                    rk1[j] -= l * rk[j];
+                for (y, &v) in rk1[k + 1..].iter_mut().zip(&rk[k + 1..]) {
+                    *y -= l * v;
                 }
                 let (xt, xb) = x.split_at_mut((k + 1) * m);
-                for j in 0..m {
-                    xb[j] -= l * xt[k * m + j];
+                for (y, &v) in xb[..m].iter_mut().zip(&xt[k * m..]) {
+                    *y -= l * v;
                 }
             }
         }
@@ -171,11 +171,12 @@ impl HessSystem {
             let inv = piv.inv();
             let (xt, xb) = x.split_at_mut((i + 1) * m);
             let xi = &mut xt[i * m..];
-            for jj in i + 1..n {
-                let hij = mm[i * n + jj];
-                let xr = &xb[(jj - i - 1) * m..(jj - i) * m];
-                for c in 0..m {
-                    xi[c] -= hij * xr[c];
+            for (&hij, xr) in mm[i * n + i + 1..(i + 1) * n]
+                .iter()
+                .zip(xb.chunks_exact(m))
+            {
+                for (y, &v) in xi.iter_mut().zip(xr) {
+                    *y -= hij * v;
                 }
             }
             for v in xi.iter_mut().take(m) {
@@ -183,16 +184,19 @@ impl HessSystem {
             }
         }
         // G = Ct X + D.
-        for i in 0..p {
-            for j in 0..m {
-                out[i * m + j] = c64::new(self.d[i * m + j], 0.0);
+        for ((orow, drow), crow) in out
+            .chunks_exact_mut(m)
+            .zip(self.d.chunks_exact(m))
+            .zip(self.ct.chunks_exact(n))
+            .take(p)
+        {
+            for (o, &dv) in orow.iter_mut().zip(drow) {
+                *o = c64::new(dv, 0.0);
             }
-            for k in 0..n {
-                let cik = self.ct[i * n + k];
+            for (&cik, xr) in crow.iter().zip(x.chunks_exact(m)) {
                 if cik != 0.0 {
-                    let xr = &x[k * m..(k + 1) * m];
-                    for j in 0..m {
-                        out[i * m + j] += xr[j] * cik;
+                    for (o, &v) in orow.iter_mut().zip(xr) {
+                        *o += v * cik;
                     }
                 }
             }
