@@ -119,6 +119,16 @@ impl HessSystem {
     /// exactly singular (s is an eigenvalue to working precision of the elimination).
     pub fn eval_into(&self, s: c64, sc: &mut Scratch, out: &mut [c64]) -> Result<(), usize> {
         let (n, m, p) = (self.n, self.m, self.p);
+        if m == 0 || p == 0 {
+            return Ok(());
+        }
+        if n == 0 {
+            // A static gain: G = D.
+            for (o, &dv) in out.iter_mut().zip(&self.d) {
+                *o = c64::new(dv, 0.0);
+            }
+            return Ok(());
+        }
         let mm = &mut sc.m;
         let x = &mut sc.x;
         // M = sI - H (upper Hessenberg part only is ever read).
