@@ -515,3 +515,43 @@ fn margin_inputs_are_validated() {
         &loop_at_a_time_margins(&a, &b, &Mat::zeros(1, 2), &MarginSettings::default()).unwrap()[0];
     assert!(m.margins.phase.is_none() && m.margins.gain_up.is_none() && m.margins.delay.is_none());
 }
+
+/// Any finite input returns Ok or Err — never a panic — including empty, zero, huge and
+/// badly scaled systems (seeded).
+#[test]
+fn no_panic_on_odd_inputs() {
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let s = MarginSettings {
+        points_per_decade: 20,
+        ..Default::default()
+    };
+    for trial in 0..40 {
+        let n = trial % 5;
+        let m = trial % 3;
+        let scale = [0.0, 1.0, 1e-150, 1e150, 1e8][trial % 5];
+        let mut r = |rows: usize, cols: usize| {
+            Mat::from_fn(rows, cols, |_, _| scale * rng.random_range(-1.0..1.0))
+        };
+        let (a, b, k) = (r(n, n), r(n, m), r(m, n));
+        let _ = loop_at_a_time_margins(&a, &b, &k, &s);
+        let _ = multiloop_disk_margin(&a, &b, &k, &s);
+        let _ = return_difference(&a, &b, &k, &s);
+        let _ = closed_loop_poles(&a, &b, &k);
+        let _ = skyhook::analysis::sampled_loop(&a, &b, &k, 0.01, 0.025);
+        let _ = skyhook::analysis::with_input_delay_pade(&a, &b, &k, 0.01, 3);
+        if m == 1 {
+            let ss = StateSpace::new(a.clone(), b.clone(), k.clone(), Mat::zeros(1, 1)).unwrap();
+            let _ = siso_margins(&ss, &s);
+            let _ = skyhook::analysis::discrete_siso_margins(&ss, 0.01, &s);
+        }
+        if let Ok(fr) =
+            skyhook::analysis::frequency_response(&a, &b, &k, &Mat::zeros(m, m), &[0.1, 1.0, 10.0])
+        {
+            for i in 0..m {
+                for j in 0..m {
+                    let _ = fr.phase_deg_unwrapped(i, j);
+                }
+            }
+        }
+    }
+}
