@@ -247,3 +247,49 @@ fn discrete_response_of_pure_delay_is_exact() {
         assert!((fr.magnitude(0, 0)[i] - 1.0).abs() <= 1e-14);
     }
 }
+
+/// L(z) = k/(z − 0.5): at the Nyquist frequency z = −1, L = −k/1.5 is real and negative, so the
+/// upward gain margin is 1.5/k at ω = π/h (the closed-loop pole 0.5 − g·k leaves the unit circle
+/// at z = −1 exactly when g = 1.5/k). Unit gain where cos θ = 1.25 − k², θ = ωh.
+#[test]
+fn discrete_margins_include_the_nyquist_crossing() {
+    use skyhook::analysis::{discrete_siso_margins, StateSpace};
+    let (h, k) = (0.01, 1.0);
+    let ss = StateSpace::new(
+        Mat::from_fn(1, 1, |_, _| 0.5),
+        Mat::from_fn(1, 1, |_, _| 1.0),
+        Mat::from_fn(1, 1, |_, _| k),
+        Mat::zeros(1, 1),
+    )
+    .unwrap();
+    let m = discrete_siso_margins(&ss, h, &MarginSettings::default()).unwrap();
+    let gm = m.gain_up.unwrap();
+    let wn = std::f64::consts::PI / h;
+    assert!(
+        (gm.value - 1.5 / k).abs() <= 1e-14,
+        "GM {}, expected {}",
+        gm.value,
+        1.5 / k
+    );
+    assert!(
+        (gm.omega - wn).abs() <= 1e-12 * wn,
+        "GM frequency {}, expected π/h = {wn}",
+        gm.omega
+    );
+    let th = (1.25 - k * k).acos();
+    let pm = m.phase.unwrap();
+    let want = 180.0 - c64::new(th.cos() - 0.5, th.sin()).arg().to_degrees();
+    assert!(
+        (pm.omega - th / h).abs() <= 1e-12 * th / h,
+        "ω_c {}, expected {}",
+        pm.omega,
+        th / h
+    );
+    assert!(
+        (pm.value - want).abs() <= 1e-10,
+        "PM {}°, expected {want}°",
+        pm.value
+    );
+    assert_eq!(m.closed_loop_stable, Some(true));
+    assert!((m.delay_samples().unwrap() - want.to_radians() / th).abs() <= 1e-10);
+}

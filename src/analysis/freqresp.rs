@@ -57,6 +57,10 @@ pub struct FrequencyResponse {
 
 impl FrequencyResponse {
     /// `G_out,inp` at grid point `k`.
+    ///
+    /// # Panics
+    /// If `k`, `out` or `inp` is out of range (a caller bug; the same holds for every
+    /// per-channel accessor below).
     pub fn value(&self, k: usize, out: usize, inp: usize) -> c64 {
         self.values[(k * self.outputs + out) * self.inputs + inp]
     }
