@@ -663,6 +663,8 @@ fn singular_values(v: &[c64], m: usize) -> Option<Vec<f64>> {
 /// Upper bound on μ over diagonal complex perturbations:
 /// `min(σ̄(M), σ̄(D M D⁻¹))` with `D` from Osborne's iteration (balances off-diagonal row and
 /// column norms, which minimises ‖D M D⁻¹‖_F). Any positive diagonal `D` gives a valid bound.
+/// Limitation: a channel whose off-diagonal row or column is zero is left unscaled (the optimal
+/// D would be unbounded there), so for (block-)triangular M the bound can stay at σ̄(M).
 pub(crate) fn mu_upper_bound(mat: &[c64], m: usize) -> Option<f64> {
     let s0 = singular_values(mat, m)?.first().copied()?;
     if m == 1 {
