@@ -369,3 +369,62 @@ fn unwrapped_phase_with_lightly_damped_and_rhp_zeros_is_grid_independent() {
         pf[0]
     );
 }
+
+/// A 17-state, 5-input, 6-output stable system with modes between 0.5 and 15 Hz (as in the
+/// bench): for every channel, the unwrapped phase on a 21-point grid equals the phase on a
+/// 2001-point grid through the same points, and the fine grid never steps by 180° or more. The
+/// step check is the independent one: each point is anchored in the pole/zero structure on its
+/// own, so a missed or misplaced zero would show as a 360° slip between neighbouring fine points.
+#[test]
+fn mimo_vehicle_like_phase_is_grid_independent_in_every_channel() {
+    use std::f64::consts::TAU;
+    let mut r = ChaCha8Rng::seed_from_u64(5);
+    let n = 17;
+    let mut lam = Mat::<f64>::zeros(n, n);
+    for p in 0..8 {
+        let w = TAU * r.random_range(0.5..15.0);
+        let z: f64 = r.random_range(0.02..0.4);
+        let (re, im) = (-z * w, w * (1.0 - z * z).sqrt());
+        lam[(2 * p, 2 * p)] = re;
+        lam[(2 * p + 1, 2 * p + 1)] = re;
+        lam[(2 * p, 2 * p + 1)] = im;
+        lam[(2 * p + 1, 2 * p)] = -im;
+    }
+    lam[(16, 16)] = -TAU * 3.0;
+    let t = Mat::from_fn(n, n, |i, j| {
+        f64::from(i == j) + 0.3 * r.random_range(-1.0..1.0)
+    });
+    let tinv = t.partial_piv_lu().solve(Mat::<f64>::identity(n, n));
+    let a = &t * &lam * &tinv;
+    let b = random_mat(&mut r, n, 5, 1.0);
+    let c = random_mat(&mut r, 6, n, 1.0);
+    let d = Mat::zeros(6, 5);
+    let fine: Vec<f64> = (0..2001)
+        .map(|k| TAU * 10f64.powf(-1.0 + 2.7 * k as f64 / 2000.0))
+        .collect();
+    let coarse: Vec<f64> = (0..21).map(|k| fine[100 * k]).collect();
+    let ff = frequency_response(&a, &b, &c, &d, &fine).unwrap();
+    let fc = frequency_response(&a, &b, &c, &d, &coarse).unwrap();
+    for i in 0..6 {
+        for j in 0..5 {
+            let pf = ff.phase_deg_unwrapped(i, j);
+            let pc = fc.phase_deg_unwrapped(i, j);
+            let jump = pf
+                .windows(2)
+                .map(|w| (w[1] - w[0]).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                jump < 180.0,
+                "channel ({i},{j}): fine-grid step {jump}° ≥ 180°"
+            );
+            for (k, &p) in pc.iter().enumerate() {
+                let want = pf[100 * k];
+                assert!(
+                    (p - want).abs() <= 1e-6,
+                    "channel ({i},{j}) ω={}: coarse {p}°, fine {want}°",
+                    coarse[k]
+                );
+            }
+        }
+    }
+}
