@@ -76,6 +76,7 @@ mod hess;
 mod margins;
 mod poles;
 mod roots;
+pub mod vehicle;
 
 #[allow(unused_imports)] // crate-private ZOH helpers, kept for dedupe with control::c2d_zoh
 pub(crate) use delay::{expm, zoh};
