@@ -1,1 +1,2 @@
-//! (module under construction: see the issues)
+//! Metrics of simulated records (this branch: ride indices only).
+pub mod ride;

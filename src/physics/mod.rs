@@ -2,7 +2,9 @@
 //! elements, wheel–rail creep, gas flow, pneumatic and hydraulic actuators — each with its
 //! linearisation next to its nonlinear form.
 pub mod creep;
+pub mod flow_valve;
 pub mod gas;
 pub mod hydraulic;
 pub mod kinematics;
 pub mod pneumatic;
+pub mod pwm_valve;

@@ -1,1 +1,2 @@
-//! (module under construction: see the issues)
+//! Nonlinear time simulation (this branch: track irregularity only).
+pub mod track;
