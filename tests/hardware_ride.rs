@@ -218,13 +218,8 @@ fn mean_comfort_of_steady_sines() {
     ];
     // Only the first windows carry the start-up transient (e^{−1.78·10} ≈ 2e-8 by the third);
     // they sort to an end and the 95th percentile (position 56.05 of 0…59) is steady: 1e-6.
-    for i in 0..3 {
-        assert!(
-            (c.p95[i] - p[i]).abs() <= 1e-6 * p[i],
-            "axis {i}: {} vs {}",
-            c.p95[i],
-            p[i]
-        );
+    for (i, (&got, &want)) in c.p95.iter().zip(&p).enumerate() {
+        assert!((got - want).abs() <= 1e-6 * want, "axis {i}: {got} vs {want}");
     }
     let want = 6.0 * (p.iter().map(|v| v * v).sum::<f64>()).sqrt();
     assert!(

@@ -443,10 +443,10 @@ fn small_signal_transfer_function_is_first_order() {
         let (mut s, mut c) = (0.0, 0.0);
         let i0 = settle_cycles * per_cycle;
         let m = 10 * per_cycle;
-        for i in i0..i0 + m {
+        for (i, q) in traj.iter().enumerate().skip(i0).take(m) {
             let t = i as f64 * h;
-            s += traj[i] * (w * t).sin();
-            c += traj[i] * (w * t).cos();
+            s += q * (w * t).sin();
+            c += q * (w * t).cos();
         }
         let (re, im) = (2.0 * s / m as f64 / amp, 2.0 * c / m as f64 / amp);
         let (hre, him) = v.frequency_response(w);

@@ -202,7 +202,7 @@ impl TrackSpectrum {
 
     /// One-sided temporal PSD S(ω/V)/V at ω (rad/s) and speed V (m/s); 0 for V ≤ 0.
     pub fn temporal_psd(&self, channel: Channel, omega: f64, speed: f64) -> f64 {
-        if !(speed > 0.0) || !speed.is_finite() {
+        if !(speed.is_finite() && speed > 0.0) {
             return 0.0;
         }
         self.psd(channel, omega / speed) / speed
