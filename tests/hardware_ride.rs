@@ -177,6 +177,50 @@ fn weighting_magnitudes_equal_the_analytic_transfer_functions() {
     assert!((s.iter().product::<f64>() - wd.analog_magnitude(1.0)).abs() < 1e-15);
 }
 
+/// |H| of the ISO 2631-1 / EN 12299 chain written out from railway.md §4 in complex
+/// arithmetic, independently of the library's coefficient layout.
+fn reference_magnitude(kind: WeightingKind, f: f64) -> f64 {
+    #[derive(Clone, Copy)]
+    struct C(f64, f64);
+    let mul = |a: C, b: C| C(a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+    let div = |a: C, b: C| {
+        let d = b.0 * b.0 + b.1 * b.1;
+        C((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+    };
+    let s = C(0.0, 2.0 * PI * f);
+    let s2 = mul(s, s);
+    let w = |hz: f64| 2.0 * PI * hz;
+    let q1 = 1.0 / 2f64.sqrt();
+    let (w1, w2) = (w(0.4), w(100.0));
+    let hh = div(s2, C(s2.0 + w1 * w1 + s.0 * w1 / q1, s2.1 + s.1 * w1 / q1));
+    let hl = div(C(w2 * w2, 0.0), C(s2.0 + w2 * w2, s2.1 + s.1 * w2 / q1));
+    let f34 = if kind == WeightingKind::Wb { 16.0 } else { 2.0 };
+    let (w3, w4, q4) = (w(f34), w(f34), 0.63);
+    let ht = div(C(1.0, s.1 / w3), C(1.0 + s2.0 / (w4 * w4), s.1 / (q4 * w4)));
+    let mut h = mul(mul(hh, hl), ht);
+    if kind == WeightingKind::Wb {
+        let (w5, q5, w6, q6, k) = (w(2.5), 0.8, w(4.0), 0.8, 0.4);
+        let hs = div(
+            C(k * (1.0 + s2.0 / (w5 * w5)), k * s.1 / (q5 * w5)),
+            C(1.0 + s2.0 / (w6 * w6), s.1 / (q6 * w6)),
+        );
+        h = mul(h, hs);
+    }
+    h.0.hypot(h.1)
+}
+
+#[test]
+fn analog_chain_matches_the_formulas_of_railway_md() {
+    for kind in [WeightingKind::Wb, WeightingKind::Wd] {
+        let wt = Weighting::new(kind, 500.0).unwrap();
+        for i in 0..50 {
+            let f = 0.1 * 10f64.powf(i as f64 / 16.0);
+            let (a, b) = (wt.analog_magnitude(f), reference_magnitude(kind, f));
+            assert!((a - b).abs() <= 1e-12 * b, "{kind:?} {f} Hz: {a} vs {b}");
+        }
+    }
+}
+
 #[test]
 fn a_sine_through_the_weighting_has_rms_h_times_a_over_root_two() {
     let fs = 500.0;
@@ -219,7 +263,10 @@ fn mean_comfort_of_steady_sines() {
     // Only the first windows carry the start-up transient (e^{−1.78·10} ≈ 2e-8 by the third);
     // they sort to an end and the 95th percentile (position 56.05 of 0…59) is steady: 1e-6.
     for (i, (&got, &want)) in c.p95.iter().zip(&p).enumerate() {
-        assert!((got - want).abs() <= 1e-6 * want, "axis {i}: {got} vs {want}");
+        assert!(
+            (got - want).abs() <= 1e-6 * want,
+            "axis {i}: {got} vs {want}"
+        );
     }
     let want = 6.0 * (p.iter().map(|v| v * v).sum::<f64>()).sqrt();
     assert!(

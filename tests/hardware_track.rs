@@ -148,6 +148,14 @@ fn long_record_sample_variance_is_within_its_statistical_spread() {
     );
     assert!((ms - expected).abs() <= tol);
     assert!(tol < 0.1 * expected, "test has no power: 5σ = {tol:e}");
+    // And against the spectrum itself: ∫S over the band, adding the midpoint-rule bound.
+    let (lo, hi) = p.band();
+    let band = log_simpson(|o| sp.psd(Channel::Vertical, o), lo, hi, 40_000);
+    let tol_band = tol + midpoint_bound(|o| sp.psd(Channel::Vertical, o), lo, hi, cs.d_omega);
+    assert!(
+        (ms - band).abs() <= tol_band,
+        "sample ms {ms:e} vs ∫S {band:e} (tol {tol_band:e})"
+    );
 }
 
 #[test]

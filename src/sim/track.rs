@@ -248,7 +248,7 @@ impl TrackSpectrum {
                 })
             }
             SpectrumKind::Fra(class) => {
-                if !(omega_r.is_finite() && omega_r > 0.0) {
+                if channel != Channel::CrossLevel && !(omega_r.is_finite() && omega_r > 0.0) {
                     return Err(TrackError::Parameter {
                         field: "omega_r",
                         value: omega_r,
