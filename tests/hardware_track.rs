@@ -365,3 +365,32 @@ fn fra_classes_order_and_bad_input() {
     a.d0 = 0.375;
     assert!((a.psd(Channel::CrossLevel, 0.5) - 4.0 * s1).abs() < 1e-15 * s1);
 }
+
+#[test]
+fn fra_spectra_are_converted_from_cm_to_si() {
+    // railway.md §3 restated in its own units (cm²/(rad/m), A in cm²·rad/m, k = 0.25), then
+    // 1 cm² = 1e-4 m²; the cross-level Δz spectrum becomes an angle by φ0 = Δz/(2 d0).
+    let (av, aa, os) = (0.5376, 0.3027, 1.1312); // class 4
+    let (k, oc) = (0.25, 0.8245);
+    let sp = TrackSpectrum::fra(4).unwrap();
+    for o in [0.05, 0.2, 0.8245, 2.0, 5.0] {
+        let o2 = o * o;
+        let v_cm = k * av * oc * oc / (o2 * (o2 + oc * oc));
+        let a_cm = k * aa * oc * oc / (o2 * (o2 + oc * oc));
+        let x_cm = 4.0 * k * av * oc * oc / ((o2 + oc * oc) * (o2 + os * os));
+        let pairs = [
+            (sp.psd(Channel::Vertical, o), v_cm * 1e-4),
+            (sp.psd(Channel::Alignment, o), a_cm * 1e-4),
+            (
+                sp.psd(Channel::CrossLevel, o),
+                x_cm * 1e-4 / (2.0f64 * 0.75).powi(2),
+            ),
+        ];
+        for (got, want) in pairs {
+            assert!(
+                (got - want).abs() <= 1e-13 * want,
+                "Ω {o}: {got:e} vs {want:e}"
+            );
+        }
+    }
+}

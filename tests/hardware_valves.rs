@@ -474,3 +474,25 @@ fn flow_valve_rejects_bad_parameters() {
     let v = FlowValve::new(10.0, 1.0, None).unwrap();
     assert!(v.advance(0.3, 1.0, f64::NAN) == 0.3);
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// The closed-form steady mean holds for any delays (even longer than T_pwm) and duty.
+    #[test]
+    fn closed_form_mean_holds_for_any_delays(
+        t_on in 0.0f64..0.06, t_off in 0.0f64..0.06, w in 0.0f64..1.0
+    ) {
+        let p = params(t_on, t_off);
+        let mut set = PwmValveSet::new(p).unwrap();
+        let per = p.valves;
+        let ints = run(&mut set, &vec![w; 30 * per]);
+        let skip = 10 * per; // 0.5 s > any delay here
+        let mean = ints[skip..].iter().sum::<f64>()
+            / ((ints.len() - skip) as f64 * p.control_period());
+        let expected = p.mean_area(w);
+        proptest::prop_assert!(
+            (mean - expected).abs() <= 1e-9 * p.full_area(),
+            "t_on {} t_off {} w {}: {:e} vs {:e}", t_on, t_off, w, mean, expected
+        );
+    }
+}
