@@ -17,7 +17,7 @@
 //! ([`sperling_sine`]).
 //!
 //! The classic form (Sperling 1941, as quoted in Garg & Dukkipati, *Dynamics of Railway Vehicle
-//! Systems*, 1984 [lit — check the original before relying on a digit]) is
+//! Systems*, 1984 \[lit — check the original before relying on a digit\]) is
 //! Wz = 0.896 (a³ F(f)/f)^{1/10} with a the peak acceleration in cm/s² and the correction factor
 //! F(f) = 0.325 f² (0.5–5.9 Hz), 400/f² (5.9–20 Hz), 1 (> 20 Hz) vertically and 0.8 f²
 //! (0.5–5.4 Hz), 650/f² (5.4–26 Hz), 1 (> 26 Hz) laterally ([`sperling_classic`]). B_z is a
@@ -279,7 +279,7 @@ pub fn sperling_sine(a: f64, f: f64, dir: Direction) -> f64 {
     4.42 * (sperling_weight(f, dir).powi(2) * a * a / 2.0).powf(0.15)
 }
 
-/// Sperling's classic correction factor F(f) (module docs) [lit]; 0 below 0.5 Hz.
+/// Sperling's classic correction factor F(f) (module docs) \[lit\]; 0 below 0.5 Hz.
 pub fn sperling_correction(f: f64, dir: Direction) -> f64 {
     let (lo_gain, knee, hi_gain, top) = match dir {
         Direction::Vertical => (0.325, 5.9, 400.0, 20.0),
