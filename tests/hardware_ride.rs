@@ -97,6 +97,7 @@ fn sperling_spectral_route_matches_the_sine_formula_within_the_resolution() {
             // 1.1166 (B/(F/f)^{1/3})^{0.3}, within ±6 % over 0.5–20 Hz (both directions).
             let classic = sperling_classic(a, f0, dir);
             let ratio = wz / classic;
+            eprintln!("{dir:?} {f0} Hz a {a}: Welch {wz:.5} sine {exact:.5} classic {classic:.5}");
             assert!(
                 (ratio - 1.0).abs() <= 0.06,
                 "{dir:?} {f0} Hz: Wz/classic {ratio}"
@@ -152,6 +153,7 @@ fn weighting_magnitudes_equal_the_analytic_transfer_functions() {
                 })
                 .sum();
             let a = w.analog_magnitude(f);
+            eprintln!("{kind:?} fs {fs} f {f}: |H_d| {d:.6} |H_a| {a:.6} log-warp bound {tol:.2e}");
             assert!(
                 (d.ln() - a.ln()).abs() <= tol * 1.05 + 1e-10,
                 "{kind:?} {f} Hz: digital {d} vs analog {a}, log tol {tol:e}"
