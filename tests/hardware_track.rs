@@ -394,3 +394,59 @@ fn fra_spectra_are_converted_from_cm_to_si() {
         }
     }
 }
+
+#[test]
+fn shaping_filter_state_space_realises_h_and_the_track_variance() {
+    use nalgebra::{DMatrix, DVector};
+    let sp = TrackSpectrum::erri_high();
+    let v = 25.0;
+    for ch in CHANNELS {
+        let f = sp.shaping_filter(ch, v, 0.0).unwrap();
+        let (a, b, c) = f.state_space();
+        let n = a.len();
+        let am = DMatrix::from_fn(n, n, |i, j| a[i][j]);
+        let bm = DVector::from_vec(b.clone());
+        let cm = DVector::from_vec(c.clone());
+        // |C (jωI − A)⁻¹ B|² = |H(jω)|²: solve the real 2n system for (x_re, x_im).
+        for w in [0.05, 0.5, 2.0, 10.0, 60.0] {
+            let mut m = DMatrix::zeros(2 * n, 2 * n);
+            for i in 0..n {
+                for j in 0..n {
+                    m[(i, j)] = -am[(i, j)];
+                    m[(n + i, n + j)] = -am[(i, j)];
+                }
+                m[(i, n + i)] = -w;
+                m[(n + i, i)] = w;
+            }
+            let mut rhs = DVector::zeros(2 * n);
+            for i in 0..n {
+                rhs[i] = bm[i];
+            }
+            let x = m.lu().solve(&rhs).unwrap();
+            let (re, im) = (
+                (0..n).map(|i| cm[i] * x[i]).sum::<f64>(),
+                (0..n).map(|i| cm[i] * x[n + i]).sum::<f64>(),
+            );
+            let want = f.magnitude_squared(w);
+            let got = re * re + im * im;
+            assert!(
+                (got - want).abs() <= 1e-10 * want,
+                "{ch:?} ω {w}: {got:e} vs {want:e}"
+            );
+        }
+        // Stationary covariance: A P + P Aᵀ + B Bᵀ = 0 (Kronecker form); y variance = CᵀPC
+        // must equal the spectrum's variance ∫S_t dω (unit-intensity white noise, c = π).
+        let id = DMatrix::<f64>::identity(n, n);
+        let k = id.kronecker(&am) + am.kronecker(&id);
+        let q = &bm * bm.transpose();
+        let qv = DVector::from_iterator(n * n, q.iter().map(|v| -v));
+        let pv = k.lu().solve(&qv).unwrap();
+        let pm = DMatrix::from_column_slice(n, n, pv.as_slice());
+        let var_ss = (cm.transpose() * &pm * &cm)[(0, 0)];
+        let var_psd = log_simpson(|w| sp.temporal_psd(ch, w, v), 1e-7, 1e7, 200_000);
+        assert!(
+            (var_ss - var_psd).abs() <= 1e-6 * var_psd,
+            "{ch:?}: Lyapunov variance {var_ss:e} vs ∫S_t {var_psd:e}"
+        );
+    }
+}

@@ -311,6 +311,37 @@ impl ShapingFilter {
     pub fn output_psd(&self, omega: f64) -> f64 {
         self.magnitude_squared(omega) / PI
     }
+
+    /// A state-space realisation ẋ = A x + B w, y = C x (row-major A, n = number of poles):
+    /// a cascade of first-order lags x1' = −p1 x1 + w, x_i' = −p_i x_i + x_{i−1}, with
+    /// y = gain·x_n, or y = gain·ẋ_n = gain (x_{n−1} − p_n x_n) when the numerator has the
+    /// zero at s = 0 (needs n ≥ 2; with n = 1 the derivative output would need a feedthrough,
+    /// so C then holds gain·(−p1) and the missing direct term gain·w is dropped — not used by
+    /// the spectra here, whose derivative forms have three poles).
+    pub fn state_space(&self) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+        let n = self.poles.len();
+        let mut a = vec![vec![0.0; n]; n];
+        for (i, p) in self.poles.iter().enumerate() {
+            a[i][i] = -p;
+            if i > 0 {
+                a[i][i - 1] = 1.0;
+            }
+        }
+        let mut b = vec![0.0; n];
+        let mut c = vec![0.0; n];
+        if n > 0 {
+            b[0] = 1.0;
+            if self.derivative {
+                c[n - 1] = -self.gain * self.poles[n - 1];
+                if n >= 2 {
+                    c[n - 2] = self.gain;
+                }
+            } else {
+                c[n - 1] = self.gain;
+            }
+        }
+        (a, b, c)
+    }
 }
 
 /// Synthesis settings.
