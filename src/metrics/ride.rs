@@ -350,7 +350,9 @@ fn quad(c2: f64, c1: f64, c0: f64) -> [f64; 3] {
 }
 
 impl Weighting {
-    /// The weighting at sampling rate fs (Hz). fs must exceed 2·f1 (0.8 Hz).
+    /// The weighting at sampling rate fs (Hz); fs must exceed 1.6 Hz (f1 = 0.4 Hz below fs/4).
+    /// Frequency warping grows with f/fs: the tests bound it below 5 % up to 31.5 Hz at
+    /// fs = 500 Hz (about 15 % at 100 Hz).
     pub fn new(kind: WeightingKind, fs: f64) -> Result<Self, RideError> {
         check_fs(fs)?;
         if fs <= 4.0 * 0.4 {

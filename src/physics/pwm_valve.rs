@@ -28,7 +28,9 @@
 //! w ≥ 1/N the valve in turn stays open the whole control period (Sasaki's rule). Under a
 //! constant w each valve sees, from its turn on, m full periods and then the fraction r: one
 //! pulse of width (m + r) T_c = w T_pwm every T_pwm, the N valves offset by T_c — Sasaki's
-//! cyclic PWM. The command is a zero-order hold over the control period (property (b)).
+//! cyclic PWM. The command is a zero-order hold over the control period (property (b)). The
+//! rule makes no reference to earlier periods, so the very first period already looks like the
+//! steady pattern: the fractional valve (age m) opens at t_0 as if finishing a previous pulse.
 //!
 //! ## Delays (documented semantics)
 //!
