@@ -9,10 +9,13 @@
 //! y = C x̃ + C d1 e — an exact state-space model from e, so one frequency-response call gives
 //! Sasaki's ratio of carbody displacement to excitation amplitude.
 #![allow(non_snake_case)]
-use super::{frequency_response, FrequencyResponse};
-use super::{loop_at_a_time_margins, multiloop_disk_margin, return_difference, ChannelMargins, DiskMargin, MarginSettings, ReturnDifference};
 use super::closed_loop_poles;
 use super::AnalysisError;
+use super::{frequency_response, FrequencyResponse};
+use super::{
+    loop_at_a_time_margins, multiloop_disk_margin, return_difference, ChannelMargins, DiskMargin,
+    MarginSettings, ReturnDifference,
+};
 use crate::linear::StateSpace as Model;
 use faer::Mat;
 use serde::Serialize;
@@ -33,7 +36,11 @@ pub const FIGURES: [(u32, usize, usize, &str); 5] = [
 
 /// (B_e, C_e, D_e) from the three test-plant channels to the three carbody displacements of the
 /// model with state matrix `a` (passive A or closed-loop A − BK) and output rows `c`.
-pub fn excitation_model(m: &Model, a: &Mat<f64>, c_rows: &Mat<f64>) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+pub fn excitation_model(
+    m: &Model,
+    a: &Mat<f64>,
+    c_rows: &Mat<f64>,
+) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
     let n = a.nrows();
     let idx = |s: &str| m.disturbance(s);
     let cols = [
@@ -67,11 +74,21 @@ pub fn excitation_model(m: &Model, a: &Mat<f64>, c_rows: &Mat<f64>) -> (Mat<f64>
 
 /// Rows of C selecting the carbody displacements (zero rows for absent coordinates).
 pub fn displacement_rows(m: &Model, n: usize) -> Mat<f64> {
-    Mat::from_fn(3, n, |o, j| if m.state(OUTPUTS[o]) == Some(j) { 1.0 } else { 0.0 })
+    Mat::from_fn(3, n, |o, j| {
+        if m.state(OUTPUTS[o]) == Some(j) {
+            1.0
+        } else {
+            0.0
+        }
+    })
 }
 
 /// Passive and controlled responses from the three channels to the three displacements.
-pub fn test_plant_responses(m: &Model, k: &Mat<f64>, omegas: &[f64]) -> Result<(FrequencyResponse, FrequencyResponse), AnalysisError> {
+pub fn test_plant_responses(
+    m: &Model,
+    k: &Mat<f64>,
+    omegas: &[f64],
+) -> Result<(FrequencyResponse, FrequencyResponse), AnalysisError> {
     let n = m.a.nrows();
     let c = displacement_rows(m, n);
     let (bp, cp, dp) = excitation_model(m, &m.a, &c);
@@ -101,7 +118,10 @@ pub struct Reduction {
 pub fn reductions(passive: &FrequencyResponse, controlled: &FrequencyResponse) -> Vec<Reduction> {
     let peak = |r: &FrequencyResponse, o: usize, i: usize| {
         let m = r.magnitude(o, i);
-        let (k, v) = m.iter().enumerate().fold((0, 0.0), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
+        let (k, v) = m
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
         (v, r.omega[k])
     };
     FIGURES
@@ -167,7 +187,12 @@ pub struct ChannelSummary {
 
 /// Evaluate a continuous gain K (and optionally a sampled gain Kd with period h and hardware
 /// delay τ) on the model `m` (assembled at the speed of interest).
-pub fn evaluate(m: &Model, k: &Mat<f64>, sampled: Option<(&Mat<f64>, f64, f64)>, settings: &MarginSettings) -> Result<SpeedResult, AnalysisError> {
+pub fn evaluate(
+    m: &Model,
+    k: &Mat<f64>,
+    sampled: Option<(&Mat<f64>, f64, f64)>,
+    settings: &MarginSettings,
+) -> Result<SpeedResult, AnalysisError> {
     let poles = closed_loop_poles(&m.a, &m.b, k)?;
     let channels = loop_at_a_time_margins(&m.a, &m.b, k, settings)?;
     let disk = multiloop_disk_margin(&m.a, &m.b, k, settings)?;
@@ -176,7 +201,11 @@ pub fn evaluate(m: &Model, k: &Mat<f64>, sampled: Option<(&Mat<f64>, f64, f64)>,
     let channel_summary = channels
         .iter()
         .map(|c| ChannelSummary {
-            channel: m.inputs.get(c.channel).map(|s| s.name.clone()).unwrap_or_default(),
+            channel: m
+                .inputs
+                .get(c.channel)
+                .map(|s| s.name.clone())
+                .unwrap_or_default(),
             gain_up_db: c.margins.gain_up.as_ref().map(|x| db(x.value)),
             gain_down_db: c.margins.gain_down.as_ref().map(|x| -db(x.value)),
             phase_deg: c.margins.phase.as_ref().map(|x| x.value),
@@ -188,7 +217,9 @@ pub fn evaluate(m: &Model, k: &Mat<f64>, sampled: Option<(&Mat<f64>, f64, f64)>,
         Some((kd, h, tau)) => {
             let l = super::sampled_loop(&m.a, &m.b, kd, h, tau)?;
             let acl = &l.phi - &l.gamma * &l.k;
-            let ev = acl.eigenvalues().map_err(|_| AnalysisError::EigenNoConvergence)?;
+            let ev = acl
+                .eigenvalues()
+                .map_err(|_| AnalysisError::EigenNoConvergence)?;
             Some(ev.iter().map(|z| z.norm()).fold(0.0, f64::max))
         }
     };

@@ -1,5 +1,8 @@
 //! Metrics of a simulated trace: rms and peak, Welch power spectral density, air consumption
-//! (scfm) and compressor power (thesis eqs 2.4.12–2.4.14).
+//! (scfm) and compressor power (thesis eqs 2.4.12–2.4.14); ride indices in [`ride`] (Sperling,
+//! EN 12299 / ISO 2631 weightings).
+pub mod ride;
+
 use crate::physics::cylinder::CylinderPair;
 use crate::physics::gas::{units, Gas, G0, P_ATM};
 use crate::sim::SimResult;

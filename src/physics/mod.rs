@@ -3,8 +3,10 @@
 //! linearisation next to its nonlinear form.
 pub mod creep;
 pub mod cylinder;
+pub mod flow_valve;
 pub mod gas;
 pub mod hydraulic;
 pub mod kinematics;
 pub mod pneumatic;
+pub mod pwm_valve;
 pub mod valve;

@@ -9,7 +9,8 @@
 //! - [`case`]: case and disturbance files;
 //! - [`sweep`]: parametric studies with the tuning optimiser (Figs 4.3.1–4.3.4);
 //! - [`step_test`]: the blocked-actuator filling/exhausting tests of Sec 3.4;
-//! - [`railcar`]: the nonlinear 7-DOF Sasaki vehicle with its pneumatic or hydraulic hardware.
+//! - [`railcar`]: the nonlinear 7-DOF Sasaki vehicle with its pneumatic or hydraulic hardware;
+//! - [`track`]: track irregularity spectra (FRA, ERRI B176) and their seeded synthesis.
 pub mod case;
 pub mod disturbance;
 pub mod engine;
@@ -18,6 +19,7 @@ pub mod linear;
 pub mod railcar;
 pub mod step_test;
 pub mod sweep;
+pub mod track;
 
 pub use case::{load_case, Case};
 pub use disturbance::{NineSine, NineSineFamily, TruckMotion};
