@@ -75,6 +75,7 @@ mod freqresp;
 mod hess;
 mod margins;
 mod poles;
+pub mod robustness;
 mod roots;
 pub mod vehicle;
 

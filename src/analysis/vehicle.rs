@@ -112,6 +112,9 @@ pub struct Reduction {
     pub controlled_peak: (f64, f64),
     /// controlled peak / passive peak.
     pub ratio: f64,
+    /// |controlled| / |passive| at the passive resonance frequency (Sasaki's "reduced at each
+    /// resonant frequency").
+    pub at_resonance: f64,
 }
 
 /// Reductions at resonance for the five figures over the grid of `passive`/`controlled`.
@@ -129,12 +132,15 @@ pub fn reductions(passive: &FrequencyResponse, controlled: &FrequencyResponse) -
         .map(|&(fig, o, i, title)| {
             let p = peak(passive, o, i);
             let c = peak(controlled, o, i);
+            let kp = passive.omega.iter().position(|&w| w == p.1).unwrap_or(0);
+            let at = controlled.magnitude(o, i)[kp] / p.0;
             Reduction {
                 figure: fig,
                 title: title.into(),
                 passive_peak: p,
                 controlled_peak: c,
                 ratio: if p.0 > 0.0 { c.0 / p.0 } else { f64::NAN },
+                at_resonance: at,
             }
         })
         .collect()
@@ -152,7 +158,7 @@ pub struct SpeedResult {
     /// Loop-at-a-time margins at the plant input, per channel (others closed).
     #[serde(skip)]
     pub channels: Vec<ChannelMargins>,
-    /// Per channel: (gain margin up dB or None = ∞, down dB, phase margin deg, delay margin s).
+    /// Per channel: gain margins up and down (dB), symmetric phase margin (deg), delay margin (s).
     pub channel_summary: Vec<ChannelSummary>,
     /// Multi-loop disk margin.
     #[serde(skip)]
@@ -179,10 +185,30 @@ pub struct ChannelSummary {
     pub gain_up_db: Option<f64>,
     /// Downward gain margin, dB (positive number; None: down to zero gain).
     pub gain_down_db: Option<f64>,
-    /// Phase margin, deg (None: no gain crossing).
+    /// Phase margin, deg: [`symmetric_phase_margin`] (None: no gain crossing).
     pub phase_deg: Option<f64>,
     /// Delay margin, s (None: no gain crossing).
     pub delay_s: Option<f64>,
+}
+
+/// Phase margin as the smallest phase change, lag or lead, that brings L(jω_c) to −1 at any unit-gain
+/// crossing: 180° − |∠L(jω_c)| (∠L principal), negative when the closed loop is unstable.
+///
+/// [`super::Margins::phase`] is 180° + ∠L reduced to (−180°, 180°] — the lag needed — which reads
+/// a phase-lead loop (∠L > 0 at crossover, e.g. the 1-DOF skyhook loop: +67°) as −113°; the lead
+/// of 113° reaches −1 first. Safonov & Athans's LQR guarantee (±60°) is about this symmetric
+/// margin.
+pub fn symmetric_phase_margin(m: &super::Margins) -> Option<f64> {
+    let pm = m
+        .phase_crossings
+        .iter()
+        .map(|c| c.value.abs())
+        .reduce(f64::min)?;
+    Some(if m.closed_loop_stable == Some(false) {
+        -pm
+    } else {
+        pm
+    })
 }
 
 /// Evaluate a continuous gain K (and optionally a sampled gain Kd with period h and hardware
@@ -208,7 +234,7 @@ pub fn evaluate(
                 .unwrap_or_default(),
             gain_up_db: c.margins.gain_up.as_ref().map(|x| db(x.value)),
             gain_down_db: c.margins.gain_down.as_ref().map(|x| -db(x.value)),
-            phase_deg: c.margins.phase.as_ref().map(|x| x.value),
+            phase_deg: symmetric_phase_margin(&c.margins),
             delay_s: c.margins.delay.as_ref().map(|x| x.value),
         })
         .collect();

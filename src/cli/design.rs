@@ -61,5 +61,39 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         "gain files -> {} and gains.h",
         out.join("gains.json").display()
     );
-    Ok(ExitCode::SUCCESS)
+    // 3. frequency responses of the test plant (Figs 9-13), when the model has the track inputs
+    if ss.disturbance("track.z0").is_some() {
+        let r = super::bode::run_bode(
+            &args.model,
+            &spec_path,
+            None,
+            &out.join("bode"),
+            (1.0, 100.0, 600),
+        )?;
+        let table = super::bode::reduction_table(&r);
+        write_atomic_str(&out.join("bode").join("reductions.txt"), &table)?;
+        print!("{table}");
+    }
+    // 4. checks over the speed grid
+    let rep = super::check::run_check(&args.model, &spec_path, None)?;
+    let table = super::check::table(&rep);
+    write_atomic_str(&out.join("check.txt"), &table)?;
+    write_atomic_str(
+        &out.join("check.json"),
+        &(serde_json::to_string_pretty(&rep)? + "\n"),
+    )?;
+    println!(
+        "{}",
+        table
+            .lines()
+            .filter(|l| l.starts_with("PASS") || l.starts_with("FAIL"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    println!("check report -> {}", out.join("check.txt").display());
+    Ok(if rep.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

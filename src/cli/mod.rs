@@ -5,7 +5,9 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod bode;
 pub mod care;
+pub mod check;
 pub mod design;
 pub mod fit_disturbance;
 pub mod model;
@@ -31,6 +33,10 @@ pub enum Command {
     Model(model::Args),
     /// LQR gains for a vehicle from a spec, into a gain file (JSON or C header).
     Synth(synth::Args),
+    /// Stability, margins and robustness over running speed against the spec's thresholds (exit 1 on failure).
+    Check(check::Args),
+    /// Frequency responses of the test plant (Sasaki Figs 9-13), passive vs controlled: CSV, JSON, SVG, PNG.
+    Bode(bode::Args),
     /// Solve a continuous-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
     Care(care::CareArgs),
     /// Solve a discrete-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
@@ -51,6 +57,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Design(a) => design::run(a),
         Command::Model(a) => model::run(a),
         Command::Synth(a) => synth::run(a),
+        Command::Check(a) => check::run(a),
+        Command::Bode(a) => bode::run(a),
         Command::Care(a) => care::run_care(a),
         Command::Dare(a) => care::run_dare(a),
         Command::Simulate(a) => simulate::run(a),
