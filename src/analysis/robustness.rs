@@ -250,7 +250,8 @@ pub fn check(
                 _ => Some(b),
             })
     };
-    let mins: [(&str, &str, Box<dyn Fn(&SpeedResult) -> Option<f64>>); 6] = [
+    type Pick = Box<dyn Fn(&SpeedResult) -> Option<f64>>;
+    let mins: [(&str, &str, Pick); 6] = [
         (
             "phase margin (worst channel)",
             "deg",

@@ -86,7 +86,7 @@ fn data(curves: &[BodeCurve<'_>]) -> Result<Vec<CurveData>, BodeError> {
                 omega: r.omega.clone(),
                 mag: r.magnitude(c.output, c.input),
                 db: r.magnitude_db(c.output, c.input),
-                phase: r.phase_deg_unwrapped(c.output, c.input),
+                phase: anchored(r.phase_deg_unwrapped(c.output, c.input)),
             })
         })
         .collect()
@@ -220,4 +220,17 @@ pub fn write_bode_json(path: &Path, curves: &[BodeCurve<'_>]) -> Result<(), Bode
         path: path.into(),
         source,
     })
+}
+
+/// Shift a continuous phase curve by a whole number of turns so that its first point lies in
+/// (−180°, 180°]: cancelling pole–zero pairs (e.g. an actuator's trapped-air integrator that the
+/// excitation does not reach) can otherwise anchor the curve several turns away.
+fn anchored(mut phase: Vec<f64>) -> Vec<f64> {
+    if let Some(&p0) = phase.first() {
+        let turns = ((p0 - 180.0) / 360.0).ceil();
+        if turns != 0.0 {
+            phase.iter_mut().for_each(|p| *p -= 360.0 * turns);
+        }
+    }
+    phase
 }
