@@ -21,10 +21,7 @@ fn linear_ratio(
         None => a.clone(),
     };
     let m = Mat::<c64>::from_fn(n, n, |i, j| {
-        c64::new(
-            if i == j { 0.0 } else { 0.0 },
-            if i == j { omega } else { 0.0 },
-        ) - c64::new(acl[(i, j)], 0.0)
+        c64::new(0.0, if i == j { omega } else { 0.0 }) - c64::new(acl[(i, j)], 0.0)
     });
     let col = |j: usize| Mat::<c64>::from_fn(n, 1, |i, _| c64::new(d[(i, j)], 0.0));
     let rhs = match ch {
