@@ -91,6 +91,18 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .join("\n")
     );
     println!("check report -> {}", out.join("check.txt").display());
+    // 5. validation on the nonlinear plant (7-DOF vehicles with track inputs)
+    if ss.disturbance("track.z0").is_some() {
+        let v = super::validate::run_validate(
+            &args.model,
+            Some(&spec_path),
+            &out.join("validate"),
+            30,
+        )?;
+        let text = super::validate::summary(&v);
+        write_atomic_str(&out.join("validate").join("summary.txt"), &text)?;
+        print!("{text}");
+    }
     Ok(if rep.passed() {
         ExitCode::SUCCESS
     } else {

@@ -14,6 +14,7 @@ pub mod model;
 pub mod simulate;
 pub mod sweep;
 pub mod synth;
+pub mod validate;
 
 /// skyhook — design optimal active-suspension controllers for railway vehicles and prove them.
 #[derive(Parser, Debug)]
@@ -37,6 +38,8 @@ pub enum Command {
     Check(check::Args),
     /// Frequency responses of the test plant (Sasaki Figs 9-13), passive vs controlled: CSV, JSON, SVG, PNG.
     Bode(bode::Args),
+    /// Validate the gains on the nonlinear 7-DOF plant: virtual test plant (Figs 9-13) and control cut-off (Fig 7).
+    Validate(validate::Args),
     /// Solve a continuous-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
     Care(care::CareArgs),
     /// Solve a discrete-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
@@ -59,6 +62,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Synth(a) => synth::run(a),
         Command::Check(a) => check::run(a),
         Command::Bode(a) => bode::run(a),
+        Command::Validate(a) => validate::run(a),
         Command::Care(a) => care::run_care(a),
         Command::Dare(a) => care::run_dare(a),
         Command::Simulate(a) => simulate::run(a),

@@ -20,6 +20,7 @@ pub mod railcar;
 pub mod step_test;
 pub mod sweep;
 pub mod track;
+pub mod validation;
 
 pub use case::{load_case, Case};
 pub use disturbance::{NineSine, NineSineFamily, TruckMotion};

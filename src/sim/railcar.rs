@@ -433,3 +433,122 @@ pub fn sine_amplitude_ratio(
     let b = 2.0 * cc / tsum;
     (a * a + b * b).sqrt() / amplitude
 }
+
+/// A recorded run: time and the carbody displacements (z, y, roll) at every integrator step.
+#[derive(Debug, Clone, Default)]
+pub struct RailcarTrace {
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// Carbody vertical displacement, m.
+    pub z: Vec<f64>,
+    /// Carbody lateral displacement, m.
+    pub y: Vec<f64>,
+    /// Carbody roll, rad.
+    pub roll: Vec<f64>,
+}
+
+/// Run the plant under `ctl` with test-plant excitation for `t_end` s (fixed-step RK4 `dt`, an
+/// integer fraction of the control period); the controller is switched off (valves closed, u = 0)
+/// from `cut_off` on, if given — Sasaki's Fig 7 experiment. `coords` are the indices of the
+/// carbody z, y, roll coordinates (None if absent).
+#[allow(clippy::too_many_arguments)]
+pub fn run_sine(
+    plant: &RailcarPlant,
+    ctl: &Controller,
+    nu: usize,
+    ch: Channel,
+    amplitude: f64,
+    omega: f64,
+    t_end: f64,
+    dt: f64,
+    cut_off: Option<f64>,
+    coords: [Option<usize>; 3],
+) -> RailcarTrace {
+    let mut x = plant.initial_state();
+    let n = x.len();
+    let mut w = vec![0.0; 5];
+    let mut u = vec![0.0; nu];
+    let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    let steps = (t_end / dt).ceil() as usize;
+    let h = t_end / steps as f64;
+    let sample_every = match ctl {
+        Controller::Sampled { period, .. } => ((period / h).round() as usize).max(1),
+        _ => 1,
+    };
+    let mut tr = RailcarTrace::default();
+    let rec = |tr: &mut RailcarTrace, t: f64, x: &[f64]| {
+        tr.t.push(t);
+        let g = |i: Option<usize>| i.map_or(0.0, |i| x[i]);
+        tr.z.push(g(coords[0]));
+        tr.y.push(g(coords[1]));
+        tr.roll.push(g(coords[2]));
+    };
+    rec(&mut tr, 0.0, &x);
+    for step in 0..steps {
+        let t = step as f64 * h;
+        let active = cut_off.is_none_or(|tc| t < tc);
+        if !active {
+            u.iter_mut().for_each(|v| *v = 0.0);
+        } else if let Controller::Sampled { kd, .. } = ctl {
+            if step % sample_every == 0 {
+                test_plant_sine(ch, amplitude, omega, t, &mut w);
+                gain_times(kd, &plant.linear_state(&x, &w), &mut u);
+            }
+        }
+        let mut eval = |tt: f64, xv: &[f64], dxv: &mut [f64]| {
+            test_plant_sine(ch, amplitude, omega, tt, &mut w);
+            if active {
+                if let Controller::Continuous(k) = ctl {
+                    gain_times(k, &plant.linear_state(xv, &w), &mut u);
+                }
+            }
+            plant.rhs(xv, &u, &w, dxv);
+        };
+        eval(t, &x, &mut k1);
+        for i in 0..n {
+            xs[i] = x[i] + 0.5 * h * k1[i];
+        }
+        eval(t + 0.5 * h, &xs, &mut k2);
+        for i in 0..n {
+            xs[i] = x[i] + 0.5 * h * k2[i];
+        }
+        eval(t + 0.5 * h, &xs, &mut k3);
+        for i in 0..n {
+            xs[i] = x[i] + h * k3[i];
+        }
+        eval(t + h, &xs, &mut k4);
+        for i in 0..n {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        rec(&mut tr, t + h, &x);
+    }
+    tr
+}
+
+/// Amplitude of the component at ω of `x` over the samples with t ≥ t0 (an integer number of
+/// periods is taken from the end, so the projection is exact for a periodic steady state).
+pub fn amplitude_at(t: &[f64], x: &[f64], omega: f64, t0: f64) -> f64 {
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let t_last = *t.last().unwrap_or(&0.0);
+    let periods = ((t_last - t0) / period).floor().max(1.0);
+    let start = t_last - periods * period;
+    let (mut s, mut c, mut tot) = (0.0, 0.0, 0.0);
+    for k in 1..t.len() {
+        if t[k] > start + 1e-12 {
+            let dt = t[k] - t[k - 1];
+            s += x[k] * (omega * t[k]).sin() * dt;
+            c += x[k] * (omega * t[k]).cos() * dt;
+            tot += dt;
+        }
+    }
+    if tot == 0.0 {
+        return 0.0;
+    }
+    2.0 * (s * s + c * c).sqrt() / tot
+}

@@ -2,7 +2,7 @@
 //!
 //! Ω is the spatial angular frequency (wavenumber) in rad/m, ω = VΩ the temporal one in rad/s.
 //! All PSDs are **one-sided** (variance = ∫₀^∞ S dΩ), as in the reference notes
-//! (`/work/shared/reference/railway.md` §3), and returned in SI: m²/(rad/m) for the vertical
+//! (`../shared/reference/railway.md` §3), and returned in SI: m²/(rad/m) for the vertical
 //! profile and the alignment, rad²/(rad/m) for the cross-level angle.
 //!
 //! ## FRA classes 1–6 (Hamid & Yang 1981; Garg & Dukkipati 1984; railway.md §3)

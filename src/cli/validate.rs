@@ -1,0 +1,200 @@
+//! `skyhook validate MODEL [--spec SPEC] [--out DIR] [--points N] [--json]` — the gains on the
+//! nonlinear 7-DOF plant: a virtual rolling-stock test plant (Sasaki Figs 9–13) and the control
+//! cut-off experiment (Fig 7).
+use crate::report::plot::{Figure, Panel, Series, XScale, YScale};
+use crate::sim::validation::{
+    cut_off_experiment, test_plant_sweep, SweepPoint, ValidationSettings,
+};
+use anyhow::Context;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `skyhook validate`.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Example:\n  skyhook validate models/sasaki-pneumatic.json\n\nEach excitation frequency is run to steady state on the nonlinear plant (mean-flow valve sets or\nflow valves with lag and limit, orifice flow, chamber air or Boyle accumulators, bump stops)\nunder the sampled gain Kd with zero-order hold; the measured amplitude ratios are plotted over\nthe linear passive and controlled curves. The cut-off run switches the controller off mid-run."
+)]
+pub struct Args {
+    /// Vehicle model file.
+    pub model: PathBuf,
+    /// Controller spec (default: NAME.spec.json beside the model).
+    #[arg(long)]
+    pub spec: Option<PathBuf>,
+    /// Output folder (default: out/<model>/validate).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Number of excitation frequencies (log-spaced, 1–30 rad/s).
+    #[arg(long, default_value_t = 30)]
+    pub points: usize,
+    /// JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Result of a validation run.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Validation {
+    /// Test-plant sweep.
+    pub sweep: Vec<SweepPoint>,
+    /// Per figure: (figure, linear peak ratio, nonlinear peak ratio) controlled/passive.
+    pub reductions: Vec<(u32, f64, f64)>,
+    /// Fig 7: carbody vertical amplitude before and after the cut-off, and their ratio.
+    pub cut_off: (f64, f64, f64),
+}
+
+/// Run the validation and write its files.
+pub fn run_validate(
+    model: &std::path::Path,
+    spec: Option<&std::path::Path>,
+    out: &std::path::Path,
+    points: usize,
+) -> anyhow::Result<Validation> {
+    let (s, _) = super::synth::synthesize_to(model, spec)?;
+    if points < 2 {
+        anyhow::bail!("--points {points}: need at least 2 frequencies");
+    }
+    let st = ValidationSettings::default();
+    let omegas: Vec<f64> = (0..points)
+        .map(|i| 30f64.powf(i as f64 / (points - 1) as f64))
+        .collect();
+    let sweep = test_plant_sweep(&s, &omegas, &st);
+    let mut reductions = Vec::new();
+    let mut csv = String::from("figure,omega_rad_s,linear_passive,linear_controlled,nonlinear_passive,nonlinear_controlled\n");
+    for p in &sweep {
+        csv += &format!(
+            "{},{},{},{},{},{}\n",
+            p.figure,
+            p.omega,
+            p.linear_passive,
+            p.linear_controlled,
+            p.nonlinear_passive,
+            p.nonlinear_controlled
+        );
+    }
+    crate::report::atomic::write_atomic_str(&out.join("test-plant.csv"), &csv)?;
+    for &(fig, _, _, title) in crate::analysis::vehicle::FIGURES.iter() {
+        let pts: Vec<&SweepPoint> = sweep.iter().filter(|p| p.figure == fig).collect();
+        let col = |f: &dyn Fn(&SweepPoint) -> f64| pts.iter().map(|p| f(p)).collect::<Vec<_>>();
+        let x = col(&|p| p.omega);
+        let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+        let (lp, lc, np, nc) = (
+            col(&|p| p.linear_passive),
+            col(&|p| p.linear_controlled),
+            col(&|p| p.nonlinear_passive),
+            col(&|p| p.nonlinear_controlled),
+        );
+        reductions.push((fig, max(&lc) / max(&lp), max(&nc) / max(&np)));
+        let series = vec![
+            Series {
+                name: "linear, passive".into(),
+                x: x.clone(),
+                y: lp,
+                markers: false,
+            },
+            Series {
+                name: "linear, LQR (ideal actuator)".into(),
+                x: x.clone(),
+                y: lc,
+                markers: false,
+            },
+            Series {
+                name: "nonlinear plant, passive".into(),
+                x: x.clone(),
+                y: np,
+                markers: true,
+            },
+            Series {
+                name: "nonlinear plant, sampled LQR + hardware".into(),
+                x,
+                y: nc,
+                markers: true,
+            },
+        ];
+        let panel = Panel {
+            title: format!(
+                "{} — Sasaki Fig {fig}: {title} (virtual test plant)",
+                s.problem.vehicle.desc.name
+            ),
+            x_label: "frequency ω (rad/s)".into(),
+            y_label: "displacement / excitation amplitude (ratio)".into(),
+            x_scale: XScale::Log,
+            y_scale: YScale::Log,
+            series,
+        };
+        Figure::new(vec![panel])
+            .write(&out.join(format!("fig{fig:02}-test-plant")))
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    // Fig 7: control cut off mid-run (vertical, 1.0 Hz, 5 mm)
+    let (tr, before, after) = cut_off_experiment(&s, 1.0, 5e-3, 30.0, 60.0, &st);
+    let stride = (tr.t.len() / 4000).max(1);
+    let pick = |v: &[f64]| {
+        v.iter()
+            .step_by(stride)
+            .map(|z| z * 1e3)
+            .collect::<Vec<_>>()
+    };
+    let panel = Panel {
+        title: format!(
+            "{} — Sasaki Fig 7: control cut off at 30 s (vertical excitation 1.0 Hz, 5 mm)",
+            s.problem.vehicle.desc.name
+        ),
+        x_label: "time (s)".into(),
+        y_label: "carbody vertical displacement (mm)".into(),
+        x_scale: XScale::Linear,
+        y_scale: YScale::Linear,
+        series: vec![Series {
+            name: "carbody.z".into(),
+            x: tr.t.iter().step_by(stride).copied().collect(),
+            y: pick(&tr.z),
+            markers: false,
+        }],
+    };
+    Figure::new(vec![panel])
+        .write(&out.join("fig07-cut-off"))
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let v = Validation {
+        sweep,
+        reductions,
+        cut_off: (before, after, after / before),
+    };
+    crate::report::atomic::write_atomic_str(
+        &out.join("validation.json"),
+        &(serde_json::to_string_pretty(&v)? + "\n"),
+    )
+    .context("cannot write validation.json")?;
+    Ok(v)
+}
+
+/// Text summary.
+pub fn summary(v: &Validation) -> String {
+    let mut o = String::from("virtual test plant (nonlinear plant, sampled LQR with ZOH) — peak reductions controlled/passive:\n");
+    for (fig, l, n) in &v.reductions {
+        o += &format!("  Fig {fig:>2}: linear (ideal loop) {l:.3}, nonlinear hardware {n:.3}\n");
+    }
+    o += &format!(
+        "Fig 7 cut-off: carbody vertical amplitude {:.3} mm with control, {:.3} mm after the cut: {:.2}x (paper: about 3x)\n",
+        v.cut_off.0 * 1e3,
+        v.cut_off.1 * 1e3,
+        v.cut_off.2
+    );
+    o
+}
+
+/// Run `skyhook validate`.
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let vehicle = crate::model::load_vehicle(&args.model)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out")
+            .join(&vehicle.desc.name)
+            .join("validate")
+    });
+    let v = run_validate(&args.model, args.spec.as_deref(), &out, args.points)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print!("{}", summary(&v));
+        println!("plots and data written to {}", out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
