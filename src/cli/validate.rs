@@ -40,6 +40,9 @@ pub struct Validation {
     pub reductions: Vec<(u32, f64, f64)>,
     /// Fig 7: carbody vertical amplitude before and after the cut-off, and their ratio.
     pub cut_off: (f64, f64, f64),
+    /// 60 s of random track (ERRI B176 low) at the design speed: passive against controlled,
+    /// nonlinear against the linear prediction.
+    pub random_track: crate::sim::validation::RandomTrack,
 }
 
 /// Run the validation and write its files.
@@ -153,10 +156,13 @@ pub fn run_validate(
     Figure::new(vec![panel])
         .write(&out.join("fig07-cut-off"))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let random_track = crate::sim::validation::random_track(&s, 0, 10.0, 60.0, &st)
+        .map_err(|e| anyhow::anyhow!("random track: {e}"))?;
     let v = Validation {
         sweep,
         reductions,
         cut_off: (before, after, after / before),
+        random_track,
     };
     crate::report::atomic::write_atomic_str(
         &out.join("validation.json"),
@@ -178,6 +184,24 @@ pub fn summary(v: &Validation) -> String {
         v.cut_off.1 * 1e3,
         v.cut_off.2
     );
+    let r = &v.random_track;
+    o += &format!(
+        "random track ({}) at {:.1} m/s, {:.0} s:\n",
+        r.track, r.speed, r.duration
+    );
+    o += "                           rms acc z   rms acc y  rms roll acc  Sperling z  Sperling y  Wb rms    Wd rms    stroke rms  stroke peak\n";
+    for (name, f) in [
+        ("nonlinear passive", &r.nonlinear_passive),
+        ("nonlinear controlled", &r.nonlinear_controlled),
+        ("linear passive", &r.linear_passive),
+        ("linear controlled", &r.linear_controlled),
+    ] {
+        o += &format!(
+            "  {name:<22} {:>9.4}   {:>9.4}   {:>9.4}    {:>8.3}    {:>8.3}   {:>7.4}   {:>7.4}   {:>8.2} mm  {:>7.2} mm\n",
+            f.rms_acc[0], f.rms_acc[1], f.rms_acc[2], f.sperling[0], f.sperling[1], f.weighted_rms[0], f.weighted_rms[1], f.stroke_rms_peak[0] * 1e3, f.stroke_rms_peak[1] * 1e3
+        );
+    }
+    o += "  (accelerations in m/s^2 and rad/s^2; Sperling Wz and EN 12299 weightings from metrics::ride)\n";
     o
 }
 

@@ -552,3 +552,67 @@ pub fn amplitude_at(t: &[f64], x: &[f64], omega: f64, t0: f64) -> f64 {
     }
     2.0 * (s * s + c * c).sqrt() / tot
 }
+
+/// Run the plant under `ctl` for `t_end` s with the disturbance vector given on the RK4 half-step
+/// grid (`w_grid[k]` is w at t = k·h/2, h = `dt`); `record(t, x, ẋ)` is called after every step.
+pub fn run_with_disturbance(
+    plant: &RailcarPlant,
+    ctl: &Controller,
+    nu: usize,
+    w_grid: &[[f64; 5]],
+    t_end: f64,
+    dt: f64,
+    mut record: impl FnMut(f64, &[f64], &[f64]),
+) {
+    let mut x = plant.initial_state();
+    let n = x.len();
+    let mut u = vec![0.0; nu];
+    let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    let steps = ((t_end / dt).round() as usize).min(w_grid.len().saturating_sub(1) / 2);
+    let h = dt;
+    let sample_every = match ctl {
+        Controller::Sampled { period, .. } => ((period / h).round() as usize).max(1),
+        _ => 1,
+    };
+    for step in 0..steps {
+        let t = step as f64 * h;
+        let w0 = &w_grid[2 * step];
+        let w1 = &w_grid[2 * step + 1];
+        let w2 = &w_grid[2 * step + 2];
+        if let Controller::Sampled { kd, .. } = ctl {
+            if step % sample_every == 0 {
+                gain_times(kd, &plant.linear_state(&x, w0), &mut u);
+            }
+        }
+        let mut eval = |xv: &[f64], w: &[f64; 5], dxv: &mut [f64]| {
+            if let Controller::Continuous(k) = ctl {
+                gain_times(k, &plant.linear_state(xv, w), &mut u);
+            }
+            plant.rhs(xv, &u, w, dxv);
+        };
+        eval(&x, w0, &mut k1);
+        for i in 0..n {
+            xs[i] = x[i] + 0.5 * h * k1[i];
+        }
+        eval(&xs, w1, &mut k2);
+        for i in 0..n {
+            xs[i] = x[i] + 0.5 * h * k2[i];
+        }
+        eval(&xs, w1, &mut k3);
+        for i in 0..n {
+            xs[i] = x[i] + h * k3[i];
+        }
+        eval(&xs, w2, &mut k4);
+        for i in 0..n {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        eval(&x, w2, &mut k1);
+        record(t + h, &x, &k1);
+    }
+}

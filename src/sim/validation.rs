@@ -1,7 +1,9 @@
 //! Validation of a gain on the nonlinear 7-DOF plant: the virtual rolling-stock test plant (a sweep
 //! of sine excitations, each run to steady state, amplitude ratios beside the linear curves of
 //! Sasaki's Figs 9–13) and the control cut-off experiment of Fig 7.
-use super::railcar::{amplitude_at, run_sine, Channel, Controller, RailcarPlant};
+use super::railcar::{
+    amplitude_at, run_sine, run_with_disturbance, Channel, Controller, RailcarPlant,
+};
 use crate::analysis::vehicle::{test_plant_responses, FIGURES};
 use crate::synth::Synthesis;
 use rayon::prelude::*;
@@ -159,4 +161,223 @@ pub fn cut_off_experiment(
     let before = amplitude_at(&tr.t[..n_cut], &tr.z[..n_cut], w, (t_cut - 5.0).max(0.0));
     let after = amplitude_at(&tr.t, &tr.z, w, t_end - 5.0);
     (tr, before, after)
+}
+
+/// Ride figures of one random-track run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RideFigures {
+    /// rms carbody vertical, lateral acceleration (m/s²) and roll acceleration (rad/s²).
+    pub rms_acc: [f64; 3],
+    /// Sperling Wz, vertical and lateral.
+    pub sperling: [f64; 2],
+    /// EN 12299 weighted rms: Wb vertical, Wd lateral, m/s².
+    pub weighted_rms: [f64; 2],
+    /// rms and peak actuator strokes (largest over the actuators), m.
+    pub stroke_rms_peak: [f64; 2],
+}
+
+/// Passive against controlled on random track, nonlinear against the linear prediction.
+#[derive(Debug, Clone, Serialize)]
+pub struct RandomTrack {
+    /// Running speed, m/s.
+    pub speed: f64,
+    /// Record length analysed, s (after a settling time).
+    pub duration: f64,
+    /// Spectrum and seed.
+    pub track: String,
+    /// Nonlinear plant, valves closed.
+    pub nonlinear_passive: RideFigures,
+    /// Nonlinear plant, sampled LQR.
+    pub nonlinear_controlled: RideFigures,
+    /// Linear model, valves closed.
+    pub linear_passive: RideFigures,
+    /// Linear model, sampled LQR (same ZOH controller).
+    pub linear_controlled: RideFigures,
+}
+
+fn figures(acc: &[Vec<f64>; 3], strokes: &[Vec<f64>], fs: f64) -> RideFigures {
+    use crate::metrics::ride::{
+        sperling, weighted_rms, Direction, Weighting, WeightingKind, WelchParams,
+    };
+    let rms = |x: &[f64]| (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt();
+    let welch = WelchParams::default();
+    let sz = sperling(&acc[0], fs, Direction::Vertical, &welch).unwrap_or(f64::NAN);
+    let sy = sperling(&acc[1], fs, Direction::Lateral, &welch).unwrap_or(f64::NAN);
+    let wb = Weighting::new(WeightingKind::Wb, fs)
+        .ok()
+        .and_then(|w| weighted_rms(&acc[0], &w, 0.0).ok())
+        .unwrap_or(f64::NAN);
+    let wd = Weighting::new(WeightingKind::Wd, fs)
+        .ok()
+        .and_then(|w| weighted_rms(&acc[1], &w, 0.0).ok())
+        .unwrap_or(f64::NAN);
+    let srms = strokes.iter().map(|s| rms(s)).fold(0.0, f64::max);
+    let speak = strokes
+        .iter()
+        .flat_map(|s| s.iter().map(|v| v.abs()))
+        .fold(0.0, f64::max);
+    RideFigures {
+        rms_acc: [rms(&acc[0]), rms(&acc[1]), rms(&acc[2])],
+        sperling: [sz, sy],
+        weighted_rms: [wb, wd],
+        stroke_rms_peak: [srms, speak],
+    }
+}
+
+/// A `duration`-second random-track run (ERRI B176 low irregularity, seeded) at the spec's speed,
+/// after `settle` s, passive and controlled, on the nonlinear plant and on the linear model.
+pub fn random_track(
+    s: &Synthesis,
+    seed: u64,
+    settle: f64,
+    duration: f64,
+    st: &ValidationSettings,
+) -> Result<RandomTrack, String> {
+    use super::track::{SynthesisParams, TrackIrregularity, TrackSpectrum};
+    let ss = &s.problem.ss;
+    let speed = ss.speed.unwrap_or(1.0);
+    let spectrum = TrackSpectrum::erri_low();
+    let params = SynthesisParams {
+        components: 600,
+        seed,
+        ..Default::default()
+    };
+    let track = TrackIrregularity::new(&spectrum, &params).map_err(|e| e.to_string())?;
+    let dt = step(s, st);
+    let t_end = settle + duration;
+    let n_grid = 2 * (t_end / dt).round() as usize + 1;
+    let w_grid: Vec<[f64; 5]> = (0..n_grid)
+        .into_par_iter()
+        .map(|k| track.disturbance(k as f64 * dt / 2.0, speed))
+        .collect();
+    let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
+    let plant = RailcarPlant::new(&s.problem.vehicle, ss, inputs);
+    let nu = ss.b.ncols();
+    let c = coords(s);
+    let so = &ss.second_order;
+    let nq = so.coords.len();
+    let fs = 1.0 / dt;
+    let nonlinear = |ctl: &Controller| {
+        let mut acc: [Vec<f64>; 3] = Default::default();
+        let mut strokes: Vec<Vec<f64>> = vec![Vec::new(); so.actuators.len()];
+        run_with_disturbance(&plant, ctl, nu, &w_grid, t_end, dt, |t, x, dx| {
+            if t <= settle {
+                return;
+            }
+            for (k, ci) in c.iter().enumerate() {
+                acc[k].push(ci.map_or(0.0, |i| dx[nq + i]));
+            }
+            for (a, sv) in so.actuators.iter().zip(strokes.iter_mut()) {
+                sv.push((0..nq).map(|i| a.jq[i] * x[i]).sum());
+            }
+        });
+        figures(&acc, &strokes, fs)
+    };
+    let linear = |kd: Option<&faer::Mat<f64>>| {
+        // x' = A x + B u + D w, u held over the control period
+        let n = ss.a.nrows();
+        let period = s.sampled.as_ref().map_or(dt, |d| d.period);
+        let every = ((period / dt).round() as usize).max(1);
+        let mut x = vec![0.0; n];
+        let mut u = vec![0.0; nu];
+        let f = |x: &[f64], u: &[f64], w: &[f64; 5], dx: &mut Vec<f64>| {
+            for i in 0..n {
+                let mut v = 0.0;
+                for j in 0..n {
+                    v += ss.a[(i, j)] * x[j];
+                }
+                for j in 0..nu {
+                    v += ss.b[(i, j)] * u[j];
+                }
+                for j in 0..5 {
+                    v += ss.d[(i, j)] * w[j];
+                }
+                dx[i] = v;
+            }
+        };
+        let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+        );
+        let mut acc: [Vec<f64>; 3] = Default::default();
+        let mut strokes: Vec<Vec<f64>> = vec![Vec::new(); so.actuators.len()];
+        let steps = (t_end / dt).round() as usize;
+        let accrow: Vec<Option<usize>> = ["carbody.z.acc", "carbody.y.acc", "carbody.roll.acc"]
+            .iter()
+            .map(|n| ss.output(n))
+            .collect();
+        for step in 0..steps {
+            if let Some(kd) = kd {
+                if step % every == 0 {
+                    for i in 0..nu {
+                        u[i] = -(0..n).map(|j| kd[(i, j)] * x[j]).sum::<f64>();
+                    }
+                }
+            }
+            let (w0, w1, w2) = (
+                &w_grid[2 * step],
+                &w_grid[2 * step + 1],
+                &w_grid[2 * step + 2],
+            );
+            f(&x, &u, w0, &mut k1);
+            for i in 0..n {
+                xs[i] = x[i] + 0.5 * dt * k1[i];
+            }
+            f(&xs, &u, w1, &mut k2);
+            for i in 0..n {
+                xs[i] = x[i] + 0.5 * dt * k2[i];
+            }
+            f(&xs, &u, w1, &mut k3);
+            for i in 0..n {
+                xs[i] = x[i] + dt * k3[i];
+            }
+            f(&xs, &u, w2, &mut k4);
+            for i in 0..n {
+                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            if (step + 1) as f64 * dt <= settle {
+                continue;
+            }
+            for (k, r) in accrow.iter().enumerate() {
+                acc[k].push(r.map_or(0.0, |o| {
+                    (0..n).map(|j| ss.c[(o, j)] * x[j]).sum::<f64>()
+                        + (0..nu).map(|j| ss.du[(o, j)] * u[j]).sum::<f64>()
+                        + (0..5).map(|j| ss.dw[(o, j)] * w2[j]).sum::<f64>()
+                }));
+            }
+            for (a, sv) in so.actuators.iter().zip(strokes.iter_mut()) {
+                sv.push((0..nq).map(|i| a.jq[i] * x[2 * i]).sum());
+            }
+        }
+        figures(&acc, &strokes, fs)
+    };
+    let ctl = controller_of(s);
+    let kd = match &ctl {
+        Controller::Sampled { kd, .. } => kd.clone(),
+        Controller::Continuous(k) => k.clone(),
+        Controller::Passive => s.care.k.clone(),
+    };
+    let runs: Vec<RideFigures> = (0..4usize)
+        .into_par_iter()
+        .map(|i| match i {
+            0 => nonlinear(&Controller::Passive),
+            1 => nonlinear(&ctl),
+            2 => linear(None),
+            _ => linear(Some(&kd)),
+        })
+        .collect();
+    Ok(RandomTrack {
+        speed,
+        duration,
+        track: format!(
+            "ERRI B176 low irregularity, wavelengths 1-120 m, 600 cosines per channel, seed {seed}"
+        ),
+        nonlinear_passive: runs[0].clone(),
+        nonlinear_controlled: runs[1].clone(),
+        linear_passive: runs[2].clone(),
+        linear_controlled: runs[3].clone(),
+    })
 }
