@@ -281,18 +281,18 @@ pub fn random_track(
         let mut x = vec![0.0; n];
         let mut u = vec![0.0; nu];
         let f = |x: &[f64], u: &[f64], w: &[f64; 5], dx: &mut Vec<f64>| {
-            for i in 0..n {
+            for (i, di) in dx.iter_mut().enumerate() {
                 let mut v = 0.0;
-                for j in 0..n {
-                    v += ss.a[(i, j)] * x[j];
+                for (j, xj) in x.iter().enumerate() {
+                    v += ss.a[(i, j)] * xj;
                 }
-                for j in 0..nu {
-                    v += ss.b[(i, j)] * u[j];
+                for (j, uj) in u.iter().enumerate() {
+                    v += ss.b[(i, j)] * uj;
                 }
-                for j in 0..5 {
-                    v += ss.d[(i, j)] * w[j];
+                for (j, wj) in w.iter().enumerate() {
+                    v += ss.d[(i, j)] * wj;
                 }
-                dx[i] = v;
+                *di = v;
             }
         };
         let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
