@@ -8,7 +8,7 @@ fn synth(m: &str) -> skyhook::synth::Synthesis {
 }
 
 /// Fig 7 (pneumatic, vertical excitation 1.0 Hz, 5 mm): "The vibration of carbody is increased
-/// about 3 times after cutting off the control." Ours: 3.47× (README). The band 2–5 reads "about
+/// about 3 times after cutting off the control." Ours: 3.13× with the PWM valve sets (README). The band 2–5 reads "about
 /// 3" loosely because the paper's vehicle parameters and weights are unknown; it is not tuned.
 #[test]
 fn pneumatic_cut_off_grows_vibration_about_threefold() {
@@ -38,9 +38,8 @@ fn hydraulic_reduces_vertical_vibration_at_least_by_half() {
 
 /// Figs 9–13 on the virtual test plant (nonlinear plant, sampled gain, 5 mm / 6.7 mrad
 /// excitation): the three target modes are reduced to about 1/2 or less at resonance and the
-/// cross responses are reduced too. Measured on this 2–10 rad/s grid: vertical 0.50, rolling
-/// 0.31 (the paper's 1/2–1/3), lateral 0.05 (far more than the paper: README explains why), cross
-/// responses 0.12 and 0.09. The bounds (0.6 for the target modes, 1 for the cross responses) are
+/// cross responses are reduced too, with the PWM valve sets and their delays. The measured values
+/// are printed (README: 0.39, 0.33, 0.14, 0.16, 0.17 on validate's 30-point grid). The bounds (0.6 for the target modes, 1 for the cross responses) are
 /// the paper's claims read as "about 1/2 or better" and "reduced".
 #[test]
 fn pneumatic_test_plant_reduces_every_response() {

@@ -98,6 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             Some(&spec_path),
             &out.join("validate"),
             30,
+            true,
         )?;
         let text = super::validate::summary(&v);
         write_atomic_str(&out.join("validate").join("summary.txt"), &text)?;

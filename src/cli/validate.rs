@@ -26,6 +26,10 @@ pub struct Args {
     /// Number of excitation frequencies (log-spaced, 1–30 rad/s).
     #[arg(long, default_value_t = 30)]
     pub points: usize,
+    /// Drive the pneumatic actuators by the mean-flow valve model instead of the PWM valve sets
+    /// with their delays (to see what the PWM hardware changes).
+    #[arg(long)]
+    pub mean_flow: bool,
     /// JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -51,12 +55,16 @@ pub fn run_validate(
     spec: Option<&std::path::Path>,
     out: &std::path::Path,
     points: usize,
+    pwm: bool,
 ) -> anyhow::Result<Validation> {
     let (s, _) = super::synth::synthesize_to(model, spec)?;
     if points < 2 {
         anyhow::bail!("--points {points}: need at least 2 frequencies");
     }
-    let st = ValidationSettings::default();
+    let st = ValidationSettings {
+        pwm,
+        ..Default::default()
+    };
     let omegas: Vec<f64> = (0..points)
         .map(|i| 30f64.powf(i as f64 / (points - 1) as f64))
         .collect();
@@ -213,7 +221,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .join(&vehicle.desc.name)
             .join("validate")
     });
-    let v = run_validate(&args.model, args.spec.as_deref(), &out, args.points)?;
+    let v = run_validate(
+        &args.model,
+        args.spec.as_deref(),
+        &out,
+        args.points,
+        !args.mean_flow,
+    )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {

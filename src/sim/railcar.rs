@@ -200,6 +200,20 @@ impl RailcarPlant {
 
     /// Right-hand side ẋ = f(x, u, w) with u in the linear model's input units.
     pub fn rhs(&self, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]) {
+        self.rhs_with_valves(x, u, None, w, dx)
+    }
+
+    /// Right-hand side with the pneumatic valve sets' instantaneous open-area fractions given per
+    /// pneumatic actuator as [head charge, head exhaust, rod charge, rod exhaust] (each 0–1 of the
+    /// fully open set) instead of the mean-flow duties derived from u.
+    pub fn rhs_with_valves(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        areas: Option<&[[f64; 4]]>,
+        w: &[f64],
+        dx: &mut [f64],
+    ) {
         let nq = self.nq;
         let mut f = vec![0.0; nq];
         for (i, fi) in f.iter_mut().enumerate() {
@@ -228,6 +242,7 @@ impl RailcarPlant {
             }
         }
         let forces = self.actuator_forces(x, u, w);
+        let mut pn_index = 0;
         for (a, fa) in self.acts.iter().zip(&forces) {
             for (fi, ji) in f.iter_mut().zip(&a.jq) {
                 *fi += ji * fa;
@@ -236,6 +251,25 @@ impl RailcarPlant {
                 Hardware::Force => {}
                 Hardware::Pneumatic(p) => {
                     let (s, v) = self.stroke(&a.jq, &a.jp, x, w);
+                    if let Some(ar) = areas {
+                        let (p1, p2) = (x[a.state], x[a.state + 1]);
+                        let f = ar.get(pn_index).copied().unwrap_or([0.0; 4]);
+                        pn_index += 1;
+                        // the mean-flow law with the instantaneous open areas: ν = ṁ/ṁ_charge
+                        let nu = |pr: f64, wc: f64, wd: f64| {
+                            let c = p.charge_flow(pr);
+                            if c > 0.0 {
+                                p.chamber_inflow(pr, wc, wd) / c
+                            } else {
+                                0.0
+                            }
+                        };
+                        let (d1, d2) =
+                            p.pressure_rates(p1, p2, s, v, nu(p1, f[0], f[1]), nu(p2, f[2], f[3]));
+                        dx[a.state] = d1;
+                        dx[a.state + 1] = d2;
+                        continue;
+                    }
                     let (n1, n2) = if self.combined {
                         (u[a.input], -u[a.input])
                     } else {
@@ -615,4 +649,191 @@ pub fn run_with_disturbance(
         eval(&x, w2, &mut k1);
         record(t + h, &x, &k1);
     }
+}
+
+/// The PWM valve sets of the plant's pneumatic actuators: per actuator, a charge and an exhaust
+/// set for each chamber (Sasaki Fig 2), each run by [`crate::physics::pwm_valve::PwmValveSet`].
+#[derive(Debug, Clone)]
+pub struct ValveBank {
+    sets: Vec<[crate::physics::pwm_valve::PwmValveSet; 4]>,
+    phys: Vec<PneumaticActuator>,
+    inputs: Vec<usize>,
+    states: Vec<usize>,
+    combined: bool,
+}
+
+impl ValveBank {
+    /// The valve sets of `plant`'s pneumatic actuators, from the vehicle file.
+    pub fn new(plant: &RailcarPlant, vehicle: &Vehicle) -> Result<ValveBank, String> {
+        use crate::physics::pwm_valve::{PwmValveParams, PwmValveSet};
+        let mut sets = Vec::new();
+        let (mut phys, mut inputs, mut states) = (Vec::new(), Vec::new(), Vec::new());
+        let files: Vec<_> = vehicle
+            .desc
+            .actuators
+            .iter()
+            .filter_map(|a| a.pneumatic.as_ref())
+            .collect();
+        for (a, f) in plant
+            .acts
+            .iter()
+            .filter(|a| matches!(a.hw, Hardware::Pneumatic(_)))
+            .zip(files)
+        {
+            let mk = || PwmValveSet::new(PwmValveParams::from_file(f)).map_err(|e| e.to_string());
+            sets.push([mk()?, mk()?, mk()?, mk()?]);
+            if let Hardware::Pneumatic(p) = &a.hw {
+                phys.push(*p);
+            }
+            inputs.push(a.input);
+            states.push(a.state);
+        }
+        Ok(ValveBank {
+            sets,
+            phys,
+            inputs,
+            states,
+            combined: plant.combined,
+        })
+    }
+
+    /// Command every set for the control period starting at t from the equivalent duties u
+    /// (realised as charge/exhaust duties at the present chamber pressures).
+    pub fn command(&mut self, t: f64, u: &[f64], x: &[f64]) -> Result<(), String> {
+        for k in 0..self.sets.len() {
+            let p = &self.phys[k];
+            let (n1, n2) = if self.combined {
+                (u[self.inputs[k]], -u[self.inputs[k]])
+            } else {
+                (u[self.inputs[k]], u[self.inputs[k] + 1])
+            };
+            let (c1, d1) = p.valve_duties(n1, x[self.states[k]]);
+            let (c2, d2) = p.valve_duties(n2, x[self.states[k] + 1]);
+            for (set, w) in self.sets[k].iter_mut().zip([c1, d1, c2, d2]) {
+                set.command(t, w).map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Open-area fractions at time t (right-continuous).
+    pub fn areas(&self, t: f64) -> Vec<[f64; 4]> {
+        self.sets
+            .iter()
+            .map(|s| {
+                let mut f = [0.0; 4];
+                for (fi, set) in f.iter_mut().zip(s.iter()) {
+                    *fi = set.open_area(t) / set.params().full_area();
+                }
+                f
+            })
+            .collect()
+    }
+
+    /// Switching instants strictly inside (t0, t1), sorted.
+    pub fn events_between(&self, t0: f64, t1: f64) -> Vec<f64> {
+        let mut ev = Vec::new();
+        for s in self.sets.iter().flatten() {
+            let mut t = t0;
+            while let Some(e) = s.next_event_after(t) {
+                if e >= t1 {
+                    break;
+                }
+                ev.push(e);
+                t = e;
+            }
+        }
+        ev.sort_by(f64::total_cmp);
+        ev.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        ev
+    }
+}
+
+/// [`run_sine`] with the pneumatic actuators driven through their PWM valve sets (valve delays,
+/// the cyclic sequence and Sasaki's ≥ 1/3 rule) under the sampled gain; the integrator steps
+/// exactly to every valve switching instant, so switching does not depend on the step size.
+#[allow(clippy::too_many_arguments)]
+pub fn run_sine_pwm(
+    plant: &RailcarPlant,
+    vehicle: &Vehicle,
+    kd: &Mat<f64>,
+    period: f64,
+    nu: usize,
+    ch: Channel,
+    amplitude: f64,
+    omega: f64,
+    t_end: f64,
+    substeps: usize,
+    cut_off: Option<f64>,
+    coords: [Option<usize>; 3],
+) -> Result<RailcarTrace, String> {
+    let mut bank = ValveBank::new(plant, vehicle)?;
+    let mut x = plant.initial_state();
+    let n = x.len();
+    let mut w = vec![0.0; 5];
+    let mut u = vec![0.0; nu];
+    let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    let periods = (t_end / period).ceil() as usize;
+    let mut tr = RailcarTrace::default();
+    let rec = |tr: &mut RailcarTrace, t: f64, x: &[f64]| {
+        tr.t.push(t);
+        let g = |i: Option<usize>| i.map_or(0.0, |i| x[i]);
+        tr.z.push(g(coords[0]));
+        tr.y.push(g(coords[1]));
+        tr.roll.push(g(coords[2]));
+    };
+    rec(&mut tr, 0.0, &x);
+    let h = period / substeps.max(1) as f64;
+    for k in 0..periods {
+        let t0 = k as f64 * period;
+        let t1 = t0 + period;
+        test_plant_sine(ch, amplitude, omega, t0, &mut w);
+        if cut_off.is_some_and(|tc| t0 >= tc) {
+            u.iter_mut().for_each(|v| *v = 0.0);
+        } else {
+            gain_times(kd, &plant.linear_state(&x, &w), &mut u);
+        }
+        bank.command(t0, &u, &x)?;
+        let mut cuts: Vec<f64> = (1..substeps).map(|j| t0 + j as f64 * h).collect();
+        cuts.extend(bank.events_between(t0, t1));
+        cuts.push(t1);
+        cuts.sort_by(f64::total_cmp);
+        let mut ta = t0;
+        for &tb in &cuts {
+            let dt = tb - ta;
+            if dt <= 1e-12 {
+                continue;
+            }
+            let areas = bank.areas(0.5 * (ta + tb));
+            let mut eval = |tt: f64, xv: &[f64], dxv: &mut [f64]| {
+                test_plant_sine(ch, amplitude, omega, tt, &mut w);
+                plant.rhs_with_valves(xv, &u, Some(&areas), &w, dxv);
+            };
+            eval(ta, &x, &mut k1);
+            for i in 0..n {
+                xs[i] = x[i] + 0.5 * dt * k1[i];
+            }
+            eval(ta + 0.5 * dt, &xs, &mut k2);
+            for i in 0..n {
+                xs[i] = x[i] + 0.5 * dt * k2[i];
+            }
+            eval(ta + 0.5 * dt, &xs, &mut k3);
+            for i in 0..n {
+                xs[i] = x[i] + dt * k3[i];
+            }
+            eval(tb, &xs, &mut k4);
+            for i in 0..n {
+                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            rec(&mut tr, tb, &x);
+            ta = tb;
+        }
+    }
+    Ok(tr)
 }

@@ -2,7 +2,8 @@
 //! of sine excitations, each run to steady state, amplitude ratios beside the linear curves of
 //! Sasaki's Figs 9–13) and the control cut-off experiment of Fig 7.
 use super::railcar::{
-    amplitude_at, run_sine, run_with_disturbance, Channel, Controller, RailcarPlant,
+    amplitude_at, run_sine, run_sine_pwm, run_with_disturbance, Channel, Controller, RailcarPlant,
+    RailcarTrace,
 };
 use crate::analysis::vehicle::{test_plant_responses, FIGURES};
 use crate::synth::Synthesis;
@@ -22,6 +23,9 @@ pub struct ValidationSettings {
     pub dt_fraction: usize,
     /// Settling time before the measurement, s (several slowest closed-loop time constants).
     pub settle: f64,
+    /// Drive pneumatic actuators through their PWM valve sets with delays (true, the hardware
+    /// as built) or by the mean-flow model (false).
+    pub pwm: bool,
 }
 
 impl Default for ValidationSettings {
@@ -32,6 +36,7 @@ impl Default for ValidationSettings {
             rolling: 5e-3 / 0.75,
             dt_fraction: 4,
             settle: 12.0,
+            pwm: true,
         }
     }
 }
@@ -80,9 +85,6 @@ pub fn test_plant_sweep(s: &Synthesis, omegas: &[f64], st: &ValidationSettings) 
     let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
     let plant = RailcarPlant::new(&s.problem.vehicle, ss, inputs);
     let ctl = controller_of(s);
-    let nu = ss.b.ncols();
-    let cs = coords(s);
-    let dt = step(s, st);
     let lin = test_plant_responses(ss, &s.care.k, omegas).ok();
     let chans = [
         (Channel::Vertical, st.vertical),
@@ -101,7 +103,7 @@ pub fn test_plant_sweep(s: &Synthesis, omegas: &[f64], st: &ValidationSettings) 
             let period = 2.0 * std::f64::consts::PI / w;
             let t_end = st.settle + 5.0 * period;
             let ctl_used = if on { ctl.clone() } else { Controller::Passive };
-            let tr = run_sine(&plant, &ctl_used, nu, ch, a, w, t_end, dt, None, cs);
+            let tr = sine_run(s, &plant, &ctl_used, ch, a, w, t_end, None, st);
             [
                 amplitude_at(&tr.t, &tr.z, w, st.settle) / a,
                 amplitude_at(&tr.t, &tr.y, w, st.settle) / a,
@@ -144,17 +146,16 @@ pub fn cut_off_experiment(
     let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
     let plant = RailcarPlant::new(&s.problem.vehicle, ss, inputs);
     let w = 2.0 * std::f64::consts::PI * freq_hz;
-    let tr = run_sine(
+    let tr = sine_run(
+        s,
         &plant,
         &controller_of(s),
-        ss.b.ncols(),
         Channel::Vertical,
         amplitude,
         w,
         t_end,
-        step(s, st),
         Some(t_cut),
-        coords(s),
+        st,
     );
     // before the cut: the last whole periods before t_cut, after the first 10 s
     let n_cut = tr.t.iter().position(|&t| t >= t_cut).unwrap_or(tr.t.len());
@@ -380,4 +381,61 @@ pub fn random_track(
         linear_passive: runs[2].clone(),
         linear_controlled: runs[3].clone(),
     })
+}
+
+/// One sine run with the hardware the settings ask for: PWM valve sets for a pneumatic vehicle
+/// with a sampled gain (falling back to the mean-flow model otherwise).
+#[allow(clippy::too_many_arguments)]
+fn sine_run(
+    s: &Synthesis,
+    plant: &RailcarPlant,
+    ctl: &Controller,
+    ch: Channel,
+    a: f64,
+    w: f64,
+    t_end: f64,
+    cut: Option<f64>,
+    st: &ValidationSettings,
+) -> RailcarTrace {
+    let ss = &s.problem.ss;
+    let pneumatic = s
+        .problem
+        .vehicle
+        .desc
+        .actuators
+        .iter()
+        .any(|x| x.pneumatic.is_some());
+    if let (true, true, Controller::Sampled { kd, period }) = (st.pwm, pneumatic, ctl) {
+        match run_sine_pwm(
+            plant,
+            &s.problem.vehicle,
+            kd,
+            *period,
+            ss.b.ncols(),
+            ch,
+            a,
+            w,
+            t_end,
+            st.dt_fraction,
+            cut,
+            coords(s),
+        ) {
+            Ok(tr) => return tr,
+            Err(e) => {
+                eprintln!("warning: PWM valve run failed ({e}); using the mean-flow valve model")
+            }
+        }
+    }
+    run_sine(
+        plant,
+        ctl,
+        ss.b.ncols(),
+        ch,
+        a,
+        w,
+        t_end,
+        step(s, st),
+        cut,
+        coords(s),
+    )
 }
