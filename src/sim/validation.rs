@@ -95,6 +95,16 @@ pub fn test_plant_sweep(s: &Synthesis, omegas: &[f64], st: &ValidationSettings) 
     let jobs: Vec<(usize, usize, bool)> = (0..3)
         .flat_map(|c| (0..omegas.len()).flat_map(move |k| [(c, k, false), (c, k, true)]))
         .collect();
+    // progress on stderr (drawn only when stderr is a terminal)
+    let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "virtual test plant {bar:30} {pos}/{len} runs, {eta} left",
+    ) {
+        bar.set_style(style);
+    }
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
     let amps: Vec<[f64; 3]> = jobs
         .par_iter()
         .map(|&(c, k, on)| {
@@ -110,7 +120,9 @@ pub fn test_plant_sweep(s: &Synthesis, omegas: &[f64], st: &ValidationSettings) 
                 amplitude_at(&tr.t, &tr.roll, w, st.settle) / a,
             ]
         })
+        .inspect(|_| bar.inc(1))
         .collect();
+    bar.finish_and_clear();
     let mut out = Vec::new();
     for &(fig, o, i, _) in FIGURES.iter() {
         for (k, &w) in omegas.iter().enumerate() {
