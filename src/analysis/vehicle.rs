@@ -83,12 +83,33 @@ pub fn displacement_rows(m: &Model, n: usize) -> Mat<f64> {
     })
 }
 
+/// True when the model has the rolling-stock test plant's inputs (Sasaki's E vector).
+pub fn has_track_inputs(m: &Model) -> bool {
+    m.disturbances.len() == 5
+        && [
+            "track.z0",
+            "track.z0.rate",
+            "track.y0",
+            "track.phi0",
+            "track.phi0.rate",
+        ]
+        .iter()
+        .all(|s| m.disturbance(s).is_some())
+}
+
 /// Passive and controlled responses from the three channels to the three displacements.
 pub fn test_plant_responses(
     m: &Model,
     k: &Mat<f64>,
     omegas: &[f64],
 ) -> Result<(FrequencyResponse, FrequencyResponse), AnalysisError> {
+    if !has_track_inputs(m) {
+        return Err(AnalysisError::InvalidParameter {
+            field: "model",
+            value: f64::NAN,
+            reason: "the model has no track inputs [track.z0, track.z0.rate, track.y0, track.phi0, track.phi0.rate] (Sasaki's E vector)",
+        });
+    }
     let n = m.a.nrows();
     let c = displacement_rows(m, n);
     let (bp, cp, dp) = excitation_model(m, &m.a, &c);

@@ -49,6 +49,9 @@ pub fn run_bode(
     let vehicle = crate::model::load_vehicle(model)?;
     let spec = crate::model::spec::load_spec(spec_path)?;
     let ss = crate::linear::assemble(&vehicle, &crate::synth::assembly_options(&spec))?;
+    if !crate::analysis::vehicle::has_track_inputs(&ss) {
+        anyhow::bail!("{}: the model has no track inputs (track.z0, track.z0.rate, track.y0, track.phi0, track.phi0.rate): `bode` draws Sasaki's test-plant responses", model.display());
+    }
     let (k, _) = super::check::gains_for(model, spec_path, gains)?;
     let (lo, hi, n) = w;
     if !(lo > 0.0 && hi > lo && n >= 2) {

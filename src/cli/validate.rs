@@ -58,6 +58,9 @@ pub fn run_validate(
     pwm: bool,
 ) -> anyhow::Result<Validation> {
     let (s, _) = super::synth::synthesize_to(model, spec)?;
+    if !crate::analysis::vehicle::has_track_inputs(&s.problem.ss) {
+        anyhow::bail!("{}: the model has no track inputs (track.z0, track.z0.rate, track.y0, track.phi0, track.phi0.rate): validate drives the rolling-stock test plant; for the thesis's 1-DOF model use `skyhook simulate`", model.display());
+    }
     if points < 2 {
         anyhow::bail!("--points {points}: need at least 2 frequencies");
     }
