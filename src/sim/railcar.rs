@@ -386,6 +386,49 @@ fn gain_times(k: &Mat<f64>, z: &[f64], u: &mut [f64]) {
     }
 }
 
+/// Classical fixed-step RK4 with its stage buffers; `f(stage, t, x, ẋ)` is called at the stages
+/// 0 (t), 1 and 2 (t + h/2) and 3 (t + h), so callers can hold inputs per stage.
+struct Rk4 {
+    k: [Vec<f64>; 4],
+    xs: Vec<f64>,
+}
+
+impl Rk4 {
+    fn new(n: usize) -> Self {
+        Rk4 {
+            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            xs: vec![0.0; n],
+        }
+    }
+
+    fn step(
+        &mut self,
+        x: &mut [f64],
+        t: f64,
+        h: f64,
+        mut f: impl FnMut(usize, f64, &[f64], &mut [f64]),
+    ) {
+        let [k1, k2, k3, k4] = &mut self.k;
+        let xs = &mut self.xs;
+        f(0, t, x, k1);
+        for i in 0..x.len() {
+            xs[i] = x[i] + 0.5 * h * k1[i];
+        }
+        f(1, t + 0.5 * h, xs, k2);
+        for i in 0..x.len() {
+            xs[i] = x[i] + 0.5 * h * k2[i];
+        }
+        f(2, t + 0.5 * h, xs, k3);
+        for i in 0..x.len() {
+            xs[i] = x[i] + h * k3[i];
+        }
+        f(3, t + h, xs, k4);
+        for i in 0..x.len() {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+}
+
 /// Steady-state amplitude ratio of a sine excitation: the carbody coordinate `coord`'s amplitude
 /// over the excitation amplitude, from a fixed-step RK4 run (step `dt`, an integer fraction of the
 /// control period) of `settle` periods of the excitation followed by `measure` periods over which
@@ -405,67 +448,10 @@ pub fn sine_amplitude_ratio(
 ) -> f64 {
     let period = 2.0 * std::f64::consts::PI / omega;
     let t_end = (settle + measure) as f64 * period;
-    let t_meas = settle as f64 * period;
-    let mut x = plant.initial_state();
-    let n = x.len();
-    let mut w = vec![0.0; 5];
-    let mut u = vec![0.0; nu];
-    let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
-    let steps = (t_end / dt).ceil() as usize;
-    let h = t_end / steps as f64;
-    let (mut sc, mut cc, mut tsum) = (0.0, 0.0, 0.0);
-    let sample_every = match ctl {
-        Controller::Sampled { period, .. } => ((period / h).round() as usize).max(1),
-        _ => 1,
-    };
-    let eval = |t: f64, xv: &[f64], u: &mut [f64], w: &mut [f64], dxv: &mut [f64]| {
-        test_plant_sine(ch, amplitude, omega, t, w);
-        if let Controller::Continuous(k) = ctl {
-            gain_times(k, &plant.linear_state(xv, w), u);
-        }
-        plant.rhs(xv, u, w, dxv);
-    };
-    for step in 0..steps {
-        let t = step as f64 * h;
-        if let Controller::Sampled { kd, .. } = ctl {
-            if step % sample_every == 0 {
-                test_plant_sine(ch, amplitude, omega, t, &mut w);
-                gain_times(kd, &plant.linear_state(&x, &w), &mut u);
-            }
-        }
-        eval(t, &x, &mut u, &mut w, &mut k1);
-        for i in 0..n {
-            xs[i] = x[i] + 0.5 * h * k1[i];
-        }
-        eval(t + 0.5 * h, &xs, &mut u, &mut w, &mut k2);
-        for i in 0..n {
-            xs[i] = x[i] + 0.5 * h * k2[i];
-        }
-        eval(t + 0.5 * h, &xs, &mut u, &mut w, &mut k3);
-        for i in 0..n {
-            xs[i] = x[i] + h * k3[i];
-        }
-        eval(t + h, &xs, &mut u, &mut w, &mut k4);
-        for i in 0..n {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
-        let t1 = t + h;
-        if t1 > t_meas + 0.5 * h {
-            let q = plant.coordinate(&x, coord);
-            sc += q * (omega * t1).sin() * h;
-            cc += q * (omega * t1).cos() * h;
-            tsum += h;
-        }
-    }
-    let a = 2.0 * sc / tsum;
-    let b = 2.0 * cc / tsum;
-    (a * a + b * b).sqrt() / amplitude
+    let mut cs = [None; 3];
+    cs[0] = Some(coord);
+    let tr = run_sine(plant, ctl, nu, ch, amplitude, omega, t_end, dt, None, cs);
+    amplitude_at(&tr.t, &tr.z, omega, settle as f64 * period) / amplitude
 }
 
 /// A recorded run: time and the carbody displacements (z, y, roll) at every integrator step.
@@ -502,13 +488,7 @@ pub fn run_sine(
     let n = x.len();
     let mut w = vec![0.0; 5];
     let mut u = vec![0.0; nu];
-    let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
+    let mut rk = Rk4::new(n);
     let steps = (t_end / dt).ceil() as usize;
     let h = t_end / steps as f64;
     let sample_every = match ctl {
@@ -544,22 +524,7 @@ pub fn run_sine(
             }
             plant.rhs(xv, &u, &w, dxv);
         };
-        eval(t, &x, &mut k1);
-        for i in 0..n {
-            xs[i] = x[i] + 0.5 * h * k1[i];
-        }
-        eval(t + 0.5 * h, &xs, &mut k2);
-        for i in 0..n {
-            xs[i] = x[i] + 0.5 * h * k2[i];
-        }
-        eval(t + 0.5 * h, &xs, &mut k3);
-        for i in 0..n {
-            xs[i] = x[i] + h * k3[i];
-        }
-        eval(t + h, &xs, &mut k4);
-        for i in 0..n {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
+        rk.step(&mut x, t, h, |_, tt, xv, dxv| eval(tt, xv, dxv));
         rec(&mut tr, t + h, &x);
     }
     tr
@@ -601,13 +566,8 @@ pub fn run_with_disturbance(
     let mut x = plant.initial_state();
     let n = x.len();
     let mut u = vec![0.0; nu];
-    let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
+    let mut rk = Rk4::new(n);
+    let mut dx_rec = vec![0.0; n];
     let steps = ((t_end / dt).round() as usize).min(w_grid.len().saturating_sub(1) / 2);
     let h = dt;
     let sample_every = match ctl {
@@ -630,24 +590,10 @@ pub fn run_with_disturbance(
             }
             plant.rhs(xv, &u, w, dxv);
         };
-        eval(&x, w0, &mut k1);
-        for i in 0..n {
-            xs[i] = x[i] + 0.5 * h * k1[i];
-        }
-        eval(&xs, w1, &mut k2);
-        for i in 0..n {
-            xs[i] = x[i] + 0.5 * h * k2[i];
-        }
-        eval(&xs, w1, &mut k3);
-        for i in 0..n {
-            xs[i] = x[i] + h * k3[i];
-        }
-        eval(&xs, w2, &mut k4);
-        for i in 0..n {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
-        eval(&x, w2, &mut k1);
-        record(t + h, &x, &k1);
+        let ws = [w0, w1, w1, w2];
+        rk.step(&mut x, t, h, |stage, _, xv, dxv| eval(xv, ws[stage], dxv));
+        eval(&x, w2, &mut dx_rec);
+        record(t + h, &x, &dx_rec);
     }
 }
 
@@ -772,13 +718,7 @@ pub fn run_sine_pwm(
     let n = x.len();
     let mut w = vec![0.0; 5];
     let mut u = vec![0.0; nu];
-    let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
+    let mut rk = Rk4::new(n);
     let periods = (t_end / period).ceil() as usize;
     let mut tr = RailcarTrace::default();
     let rec = |tr: &mut RailcarTrace, t: f64, x: &[f64]| {
@@ -815,22 +755,7 @@ pub fn run_sine_pwm(
                 test_plant_sine(ch, amplitude, omega, tt, &mut w);
                 plant.rhs_with_valves(xv, &u, Some(&areas), &w, dxv);
             };
-            eval(ta, &x, &mut k1);
-            for i in 0..n {
-                xs[i] = x[i] + 0.5 * dt * k1[i];
-            }
-            eval(ta + 0.5 * dt, &xs, &mut k2);
-            for i in 0..n {
-                xs[i] = x[i] + 0.5 * dt * k2[i];
-            }
-            eval(ta + 0.5 * dt, &xs, &mut k3);
-            for i in 0..n {
-                xs[i] = x[i] + dt * k3[i];
-            }
-            eval(tb, &xs, &mut k4);
-            for i in 0..n {
-                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
+            rk.step(&mut x, ta, dt, |_, tt, xv, dxv| eval(tt, xv, dxv));
             rec(&mut tr, tb, &x);
             ta = tb;
         }
