@@ -11,7 +11,7 @@
 //!   exp([[−Fᵀ, W], [0, F]]·h) = [[·, E₁₂], [0, E₂₂]] and ∫₀ʰ e^{Fᵀs} W e^{Fs} ds = E₂₂ᵀE₁₂.
 #![allow(non_snake_case)]
 
-use super::error::ControlError;
+use super::error::{check_finite, check_shape, ControlError};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 
@@ -39,26 +39,8 @@ fn check(
     rows: usize,
     cols: usize,
 ) -> Result<(), ControlError> {
-    if a.nrows() != rows || a.ncols() != cols {
-        return Err(ControlError::DimensionMismatch {
-            matrix: name,
-            expected: (rows, cols),
-            found: (a.nrows(), a.ncols()),
-        });
-    }
-    for j in 0..cols {
-        for i in 0..rows {
-            if !a[(i, j)].is_finite() {
-                return Err(ControlError::NonFinite {
-                    matrix: name,
-                    row: i,
-                    col: j,
-                    value: a[(i, j)],
-                });
-            }
-        }
-    }
-    Ok(())
+    check_shape(name, a, rows, cols)?;
+    check_finite(name, a)
 }
 
 fn lin(terms: &[(f64, MatRef<'_, f64>)], n: usize, id: f64) -> Mat<f64> {

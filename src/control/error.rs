@@ -151,3 +151,40 @@ pub enum ControlError {
 
 /// The Riccati solvers' error type (the control layer's single enum).
 pub type RiccatiError = ControlError;
+
+/// `DimensionMismatch` unless `a` is `rows × cols` (shared by the solvers' input validation).
+pub(crate) fn check_shape(
+    name: &'static str,
+    a: faer::MatRef<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), ControlError> {
+    if a.nrows() != rows || a.ncols() != cols {
+        return Err(ControlError::DimensionMismatch {
+            matrix: name,
+            expected: (rows, cols),
+            found: (a.nrows(), a.ncols()),
+        });
+    }
+    Ok(())
+}
+
+/// `NonFinite` at the first NaN or infinite entry of `a` (column-major order).
+pub(crate) fn check_finite(
+    name: &'static str,
+    a: faer::MatRef<'_, f64>,
+) -> Result<(), ControlError> {
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            if !a[(i, j)].is_finite() {
+                return Err(ControlError::NonFinite {
+                    matrix: name,
+                    row: i,
+                    col: j,
+                    value: a[(i, j)],
+                });
+            }
+        }
+    }
+    Ok(())
+}

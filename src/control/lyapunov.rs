@@ -24,7 +24,7 @@
 // Index loops mirror the block formulas (Bartels–Stewart); iterator rewrites obscure them.
 #![allow(clippy::needless_range_loop)]
 
-use super::error::ControlError;
+use super::error::{check_finite, check_shape, ControlError};
 use faer::{Mat, MatRef};
 
 /// A real Schur decomposition `M = U T Uᵀ` with its diagonal block structure.
@@ -394,38 +394,6 @@ fn check_square(name: &'static str, a: MatRef<'_, f64>) -> Result<(), ControlErr
             expected: (a.nrows(), a.nrows()),
             found: (a.nrows(), a.ncols()),
         });
-    }
-    Ok(())
-}
-
-fn check_shape(
-    name: &'static str,
-    a: MatRef<'_, f64>,
-    rows: usize,
-    cols: usize,
-) -> Result<(), ControlError> {
-    if a.nrows() != rows || a.ncols() != cols {
-        return Err(ControlError::DimensionMismatch {
-            matrix: name,
-            expected: (rows, cols),
-            found: (a.nrows(), a.ncols()),
-        });
-    }
-    Ok(())
-}
-
-fn check_finite(name: &'static str, a: MatRef<'_, f64>) -> Result<(), ControlError> {
-    for j in 0..a.ncols() {
-        for i in 0..a.nrows() {
-            if !a[(i, j)].is_finite() {
-                return Err(ControlError::NonFinite {
-                    matrix: name,
-                    row: i,
-                    col: j,
-                    value: a[(i, j)],
-                });
-            }
-        }
     }
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! equations, method, references and FAQ).
 #![allow(non_snake_case)]
 
-use super::error::ControlError;
+use super::error::{check_finite, check_shape, ControlError};
 use super::lyapunov::LyapunovOperator;
 use faer::linalg::solvers::{Solve, SolveLstsq};
 use faer::{c64, Mat, MatRef, Side};
@@ -104,38 +104,6 @@ fn scaled(m: MatRef<'_, f64>, s: f64) -> Mat<f64> {
 
 fn all_finite(m: MatRef<'_, f64>) -> bool {
     (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
-}
-
-fn check_finite(name: &'static str, a: MatRef<'_, f64>) -> Result<(), ControlError> {
-    for j in 0..a.ncols() {
-        for i in 0..a.nrows() {
-            if !a[(i, j)].is_finite() {
-                return Err(ControlError::NonFinite {
-                    matrix: name,
-                    row: i,
-                    col: j,
-                    value: a[(i, j)],
-                });
-            }
-        }
-    }
-    Ok(())
-}
-
-fn check_shape(
-    name: &'static str,
-    a: MatRef<'_, f64>,
-    rows: usize,
-    cols: usize,
-) -> Result<(), ControlError> {
-    if a.nrows() != rows || a.ncols() != cols {
-        return Err(ControlError::DimensionMismatch {
-            matrix: name,
-            expected: (rows, cols),
-            found: (a.nrows(), a.ncols()),
-        });
-    }
-    Ok(())
 }
 
 /// Symmetric part of `m` after checking ‖M − Mᵀ‖_F ≤ 100·n·ε·‖M‖_F.
