@@ -87,6 +87,34 @@ pub struct RiccatiSolution {
 const SIGN_FAILED: &str = "the matrix sign iteration did not converge";
 const NEAR_BOUNDARY: &str = "a closed-loop eigenvalue lies within the threshold";
 
+/// The final acceptance of a CARE or DARE solution: closed-loop eigenvalues farther than the
+/// dichotomy threshold from the stability boundary, and a relative residual within the bound.
+fn accept(
+    dist: f64,
+    threshold: f64,
+    discrete: bool,
+    rel: f64,
+    bound: f64,
+    steps: usize,
+) -> Result<(), ControlError> {
+    if dist <= threshold {
+        return Err(ControlError::NotDichotomic {
+            reason: NEAR_BOUNDARY,
+            distance: dist,
+            threshold,
+            discrete,
+        });
+    }
+    if rel.is_nan() || rel > bound {
+        return Err(ControlError::ResidualTooLarge {
+            relative_residual: rel,
+            bound,
+            steps,
+        });
+    }
+    Ok(())
+}
+
 // ---------------------------------------------------------------------------------------------
 // small helpers
 
@@ -787,21 +815,14 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             im: worst.1,
         });
     }
-    if dist <= threshold {
-        return Err(ControlError::NotDichotomic {
-            reason: NEAR_BOUNDARY,
-            distance: dist,
-            threshold,
-            discrete: false,
-        });
-    }
-    if cur.rel.is_nan() || cur.rel > s.max_relative_residual {
-        return Err(ControlError::ResidualTooLarge {
-            relative_residual: cur.rel,
-            bound: s.max_relative_residual,
-            steps,
-        });
-    }
+    accept(
+        dist,
+        threshold,
+        false,
+        cur.rel,
+        s.max_relative_residual,
+        steps,
+    )?;
     let (cond, ferr, isep) = if s.estimate_condition {
         let ac = &p.at - mm(p.g.as_ref(), x.as_ref());
         let op = LyapunovOperator::new(ac.as_ref(), false)?;
@@ -1081,21 +1102,14 @@ fn dare_core(
             im: worst.1,
         });
     }
-    if dist <= threshold {
-        return Err(ControlError::NotDichotomic {
-            reason: NEAR_BOUNDARY,
-            distance: dist,
-            threshold,
-            discrete: true,
-        });
-    }
-    if cur.rel.is_nan() || cur.rel > s.max_relative_residual {
-        return Err(ControlError::ResidualTooLarge {
-            relative_residual: cur.rel,
-            bound: s.max_relative_residual,
-            steps,
-        });
-    }
+    accept(
+        dist,
+        threshold,
+        true,
+        cur.rel,
+        s.max_relative_residual,
+        steps,
+    )?;
     let (cond, ferr, isep) = if s.estimate_condition {
         let op = LyapunovOperator::new(acl.as_ref(), true)?;
         condition_from(&op, n, &cur.res, cur.denom, fro(x.as_ref()))?
