@@ -274,6 +274,14 @@ fn bad_inputs_are_errors_not_panics() {
         frequency_response(&a, &b, &c, &d, &[0.0]),
         Err(AnalysisError::SingularAt { .. })
     ));
+    // A pole hit inside a group of frequencies evaluated side by side (the sweep's SIMD lanes),
+    // on a grid long enough to run in parallel: the error names that frequency.
+    let mut grid: Vec<f64> = (1..=300).map(|k| k as f64 * 0.01).collect();
+    grid[201] = 0.0;
+    match frequency_response(&a, &b, &c, &d, &grid) {
+        Err(AnalysisError::SingularAt { omega, .. }) => assert_eq!(omega, 0.0),
+        other => panic!("expected SingularAt at 0 rad/s, got {other:?}"),
+    }
     // Empty systems are fine.
     let e = frequency_response(
         &Mat::zeros(0, 0),

@@ -1,5 +1,5 @@
 //! Frequency responses `G(jω)` (continuous) and `G(e^{jωh})` (sampled) by Laub's Hessenberg method.
-use super::hess::HessSystem;
+use super::hess::{HessSystem, LANES};
 use super::{check_abcd, AnalysisError};
 use faer::{c64, Mat};
 use rayon::prelude::*;
@@ -322,10 +322,28 @@ pub(crate) fn sweep(
     let mut values = vec![c64::new(0.0, 0.0); omegas.len() * pm];
     let run = |ws: &[f64], vals: &mut [c64]| -> Result<(), AnalysisError> {
         let mut sc = ev.sys.scratch();
-        for (k, &w) in ws.iter().enumerate() {
+        let mut one = |w: f64, v: &mut [c64]| {
             ev.sys
-                .eval_into(ev.domain.point(w), &mut sc, &mut vals[k * pm..(k + 1) * pm])
-                .map_err(|pivot| AnalysisError::SingularAt { omega: w, pivot })?;
+                .eval_into(ev.domain.point(w), &mut sc, v)
+                .map_err(|pivot| AnalysisError::SingularAt { omega: w, pivot })
+        };
+        // Groups of LANES frequencies side by side (bit-identical to one at a time); a group that
+        // meets a zero pivot, and the remainder, go one at a time.
+        let mut lsc = ev.sys.lane_scratch();
+        let groups = ws.len() / LANES;
+        for (wg, vg) in ws
+            .chunks_exact(LANES)
+            .zip(vals.chunks_exact_mut(LANES * pm))
+        {
+            let pts = std::array::from_fn(|l| ev.domain.point(wg[l]));
+            if ev.sys.eval_lanes_into(pts, &mut lsc, vg).is_err() {
+                for (l, &w) in wg.iter().enumerate() {
+                    one(w, &mut vg[l * pm..(l + 1) * pm])?;
+                }
+            }
+        }
+        for (k, &w) in ws.iter().enumerate().skip(groups * LANES) {
+            one(w, &mut vals[k * pm..(k + 1) * pm])?;
         }
         Ok(())
     };

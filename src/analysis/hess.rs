@@ -231,6 +231,253 @@ impl HessSystem {
     }
 }
 
+/// Frequencies evaluated together by [`HessSystem::eval_lanes_into`]: the real Hessenberg matrix
+/// is shared and only the shift differs, so four solves run side by side in SIMD lanes.
+pub(crate) const LANES: usize = 4;
+
+type Lane = [f64; LANES];
+// The lane code indexes several arrays by one lane index `l` (`for l in 0..LANES`): that is the
+// form the vectoriser recognises and the clearest statement of "the same operation in each lane".
+
+/// LANES complex numbers, real and imaginary parts apart (structure of arrays).
+#[derive(Clone, Copy)]
+struct CLane {
+    re: Lane,
+    im: Lane,
+}
+
+const CZERO: CLane = CLane {
+    re: [0.0; LANES],
+    im: [0.0; LANES],
+};
+
+#[allow(clippy::needless_range_loop)]
+impl CLane {
+    /// self −= a·b (num-complex's product formula, no fused multiply–add).
+    #[inline(always)]
+    fn sub_mul(&mut self, a: &CLane, b: &CLane) {
+        for l in 0..LANES {
+            self.re[l] -= a.re[l] * b.re[l] - a.im[l] * b.im[l];
+            self.im[l] -= a.re[l] * b.im[l] + a.im[l] * b.re[l];
+        }
+    }
+
+    #[inline(always)]
+    fn norm_sqr(&self) -> Lane {
+        std::array::from_fn(|l| self.re[l] * self.re[l] + self.im[l] * self.im[l])
+    }
+}
+
+/// Scratch space for [`HessSystem::eval_lanes_into`].
+pub(crate) struct LaneScratch {
+    m: Vec<CLane>,
+    x: Vec<CLane>,
+}
+
+#[allow(clippy::needless_range_loop)]
+impl HessSystem {
+    pub fn lane_scratch(&self) -> LaneScratch {
+        LaneScratch {
+            m: vec![CZERO; self.n * self.n],
+            x: vec![CZERO; self.n * self.m],
+        }
+    }
+
+    /// [`Self::eval_into`] at [`LANES`] points at once; `out` holds the LANES row-major p × m
+    /// results one after another. The arithmetic is the scalar path's operation for operation
+    /// (same pivot choices, the same complex product, quotient and inverse formulas, no fused
+    /// multiply–add), so the results are bit-identical to it; only the data layout differs
+    /// (structure of arrays, which the compiler turns into vector instructions). Returns `Err(())`
+    /// when any lane meets an exactly zero pivot; the caller then re-evaluates the lanes one by
+    /// one to name the frequency.
+    pub fn eval_lanes_into(
+        &self,
+        s: [c64; LANES],
+        sc: &mut LaneScratch,
+        out: &mut [c64],
+    ) -> Result<(), ()> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above); the function has no other
+                // precondition.
+                return unsafe { self.eval_lanes_avx2(s, sc, out) };
+            }
+        }
+        self.eval_lanes_generic(s, sc, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn eval_lanes_avx2(
+        &self,
+        s: [c64; LANES],
+        sc: &mut LaneScratch,
+        out: &mut [c64],
+    ) -> Result<(), ()> {
+        self.eval_lanes_generic(s, sc, out)
+    }
+
+    #[inline(always)]
+    fn eval_lanes_generic(
+        &self,
+        s: [c64; LANES],
+        sc: &mut LaneScratch,
+        out: &mut [c64],
+    ) -> Result<(), ()> {
+        let (n, m, p) = (self.n, self.m, self.p);
+        let pm = p * m;
+        if m == 0 || p == 0 {
+            return Ok(());
+        }
+        if n == 0 {
+            for blk in out.chunks_exact_mut(pm).take(LANES) {
+                for (o, &dv) in blk.iter_mut().zip(&self.d) {
+                    *o = c64::new(dv, 0.0);
+                }
+            }
+            return Ok(());
+        }
+        let mm = &mut sc.m[..n * n];
+        let x = &mut sc.x[..n * m];
+        // M = sI − H on the Hessenberg pattern.
+        for (i, (mrow, hrow)) in mm
+            .chunks_exact_mut(n)
+            .zip(self.h.chunks_exact(n))
+            .enumerate()
+        {
+            let lo = i.saturating_sub(1);
+            for (mv, &h) in mrow[lo..].iter_mut().zip(&hrow[lo..]) {
+                *mv = CLane {
+                    re: [-h; LANES],
+                    im: [0.0; LANES],
+                };
+            }
+            let dg = &mut mrow[i];
+            for l in 0..LANES {
+                dg.re[l] += s[l].re;
+                dg.im[l] += s[l].im;
+            }
+        }
+        for (xv, &b) in x.iter_mut().zip(&self.bt) {
+            *xv = CLane {
+                re: [b; LANES],
+                im: [0.0; LANES],
+            };
+        }
+        for k in 0..n - 1 {
+            let (top, bot) = mm.split_at_mut((k + 1) * n);
+            let rk = &mut top[k * n + k..];
+            let rk1 = &mut bot[k..n];
+            let (xt, xb) = x.split_at_mut((k + 1) * m);
+            let xk = &mut xt[k * m..];
+            let xk1 = &mut xb[..m];
+            let (pn, sn) = (rk[0].norm_sqr(), rk1[0].norm_sqr());
+            let swap: [bool; LANES] = std::array::from_fn(|l| sn[l] > pn[l]);
+            if swap.iter().any(|&w| w) {
+                for (a, b) in rk.iter_mut().zip(rk1.iter_mut()) {
+                    lane_swap(a, b, &swap);
+                }
+                for (a, b) in xk.iter_mut().zip(xk1.iter_mut()) {
+                    lane_swap(a, b, &swap);
+                }
+            }
+            // l = M[k+1][k] / M[k][k]  (num-complex's quotient formula).
+            let (pv, av) = (rk[0], rk1[0]);
+            let d = pv.norm_sqr();
+            if d.contains(&0.0) {
+                return Err(());
+            }
+            let lf = CLane {
+                re: std::array::from_fn(|l| (av.re[l] * pv.re[l] + av.im[l] * pv.im[l]) / d[l]),
+                im: std::array::from_fn(|l| (av.im[l] * pv.re[l] - av.re[l] * pv.im[l]) / d[l]),
+            };
+            if lf.re.iter().chain(&lf.im).all(|&v| v == 0.0) {
+                continue;
+            }
+            for (y, v) in rk1[1..].iter_mut().zip(&rk[1..]) {
+                y.sub_mul(&lf, v);
+            }
+            for (y, v) in xk1.iter_mut().zip(xk.iter()) {
+                y.sub_mul(&lf, v);
+            }
+        }
+        for i in (0..n).rev() {
+            let row = &mm[i * n..(i + 1) * n];
+            let (xt, xb) = x.split_at_mut((i + 1) * m);
+            let xi = &mut xt[i * m..];
+            for (hij, xr) in row[i + 1..].iter().zip(xb.chunks_exact(m)) {
+                for (y, v) in xi.iter_mut().zip(xr) {
+                    y.sub_mul(hij, v);
+                }
+            }
+            let d = row[i].norm_sqr();
+            if d.contains(&0.0) {
+                return Err(());
+            }
+            let inv = CLane {
+                re: std::array::from_fn(|l| row[i].re[l] / d[l]),
+                im: std::array::from_fn(|l| -row[i].im[l] / d[l]),
+            };
+            for v in xi.iter_mut() {
+                let w = *v;
+                for l in 0..LANES {
+                    v.re[l] = w.re[l] * inv.re[l] - w.im[l] * inv.im[l];
+                    v.im[l] = w.re[l] * inv.im[l] + w.im[l] * inv.re[l];
+                }
+            }
+        }
+        // G = Ct X + D, accumulated per output row over the states, then written lane by lane.
+        let mut acc = [CZERO; 16];
+        for (r, (crow, drow)) in self
+            .ct
+            .chunks_exact(n)
+            .zip(self.d.chunks_exact(m))
+            .enumerate()
+        {
+            for c0 in (0..m).step_by(acc.len()) {
+                let w = (m - c0).min(acc.len());
+                for (a, &dv) in acc.iter_mut().zip(&drow[c0..c0 + w]) {
+                    *a = CLane {
+                        re: [dv; LANES],
+                        im: [0.0; LANES],
+                    };
+                }
+                for (&cik, xr) in crow.iter().zip(x.chunks_exact(m)) {
+                    if cik != 0.0 {
+                        for (a, v) in acc.iter_mut().zip(&xr[c0..c0 + w]) {
+                            for l in 0..LANES {
+                                a.re[l] += v.re[l] * cik;
+                                a.im[l] += v.im[l] * cik;
+                            }
+                        }
+                    }
+                }
+                for (c, a) in acc.iter().take(w).enumerate() {
+                    for l in 0..LANES {
+                        out[l * pm + r * m + c0 + c] = c64::new(a.re[l], a.im[l]);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn lane_swap(a: &mut CLane, b: &mut CLane, swap: &[bool; LANES]) {
+    // Branch-free per-lane select (a blend instruction), not a data-dependent branch.
+    let (a0, b0) = (*a, *b);
+    for l in 0..LANES {
+        let w = swap[l];
+        a.re[l] = if w { b0.re[l] } else { a0.re[l] };
+        b.re[l] = if w { a0.re[l] } else { b0.re[l] };
+        a.im[l] = if w { b0.im[l] } else { a0.im[l] };
+        b.im[l] = if w { a0.im[l] } else { b0.im[l] };
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,6 +523,46 @@ mod tests {
                         h[i * n + j]
                     );
                 }
+            }
+        }
+    }
+
+    /// The lane path must be the scalar path bit for bit (same operations in the same order), at
+    /// points on the imaginary axis and on the unit circle, with and without row swaps.
+    #[test]
+    fn lanes_equal_scalar_bit_for_bit() {
+        let n = 9;
+        let a = Mat::from_fn(n, n, |i, j| {
+            (((i * 13 + j * 7) % 17) as f64 - 8.0) * 0.37 + if i == j { -2.0 } else { 0.0 }
+        });
+        let b = Mat::from_fn(n, 3, |i, j| ((i + 2 * j) % 5) as f64 - 2.0);
+        let c = Mat::from_fn(2, n, |i, j| {
+            if (i + j) % 3 == 0 {
+                0.0
+            } else {
+                1.0 + j as f64
+            }
+        });
+        let d = Mat::from_fn(2, 3, |i, j| (i * 3 + j) as f64 * 0.1);
+        let sys = HessSystem::new(&a, &b, &c, &d);
+        let pm = 6;
+        let mut lsc = sys.lane_scratch();
+        let mut sc = sys.scratch();
+        for pts in [
+            [0.01, 0.7, 3.0, 40.0].map(|w| c64::new(0.0, w)),
+            [0.1, 1.3, 2.9, 3.1].map(|w: f64| c64::new(w.cos(), w.sin())),
+        ] {
+            let mut lanes = vec![c64::new(0.0, 0.0); LANES * pm];
+            sys.eval_lanes_into(pts, &mut lsc, &mut lanes).unwrap();
+            // The portable path (no AVX2) computes the same bits.
+            let mut portable = vec![c64::new(0.0, 0.0); LANES * pm];
+            sys.eval_lanes_generic(pts, &mut lsc, &mut portable)
+                .unwrap();
+            assert_eq!(lanes, portable);
+            let mut one = vec![c64::new(0.0, 0.0); pm];
+            for (l, &s) in pts.iter().enumerate() {
+                sys.eval_into(s, &mut sc, &mut one).unwrap();
+                assert_eq!(&lanes[l * pm..(l + 1) * pm], &one[..], "lane {l}, s = {s}");
             }
         }
     }
