@@ -1,6 +1,5 @@
 //! Delays: Padé approximation for continuous loops, exact ZOH sampling with an input delay.
 use super::{check_abk, check_shape, AnalysisError, StateSpace};
-use faer::linalg::solvers::Solve;
 use faer::Mat;
 
 /// Highest Padé order accepted (beyond it the companion realisation loses accuracy).
@@ -128,61 +127,17 @@ pub fn with_input_delay_pade(
     })
 }
 
-/// Matrix exponential by scaling and squaring with the diagonal [6/6] Padé approximant
-/// (Moler & Van Loan, "Nineteen dubious ways…", SIAM Review 45(1), 2003, method 3): the matrix
-/// is scaled by 2⁻ˢ until ‖A‖_∞ ≤ 1/2, where the approximant's relative error is below
-/// ≈ 3.4·10⁻¹⁶, then squared s times.
-///
-/// Private to the crate; `control::c2d_zoh` is the public home of discretisation — dedupe later.
-pub(crate) fn expm(a: &Mat<f64>) -> Mat<f64> {
-    let n = a.nrows();
-    let norm = (0..n)
-        .map(|i| (0..n).map(|j| a[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let mut s = 0i32;
-    if norm > 0.5 {
-        s = (norm / 0.5).log2().ceil() as i32;
-    }
-    let scale = 2f64.powi(-s);
-    let x = Mat::from_fn(n, n, |i, j| a[(i, j)] * scale);
-    const Q: usize = 6;
-    let mut c = 1.0;
-    let eye = Mat::<f64>::identity(n, n);
-    let mut num = eye.clone();
-    let mut den = eye.clone();
-    let mut xk = eye;
-    for k in 1..=Q {
-        c *= (Q + 1 - k) as f64 / ((2 * Q + 1 - k) * k) as f64;
-        xk = &xk * &x;
-        let sg = if k % 2 == 0 { 1.0 } else { -1.0 };
-        num = &num + Mat::from_fn(n, n, |i, j| c * xk[(i, j)]);
-        den = &den + Mat::from_fn(n, n, |i, j| sg * c * xk[(i, j)]);
-    }
-    let mut e = den.partial_piv_lu().solve(&num);
-    for _ in 0..s {
-        e = &e * &e;
-    }
-    e
-}
-
-/// Zero-order-hold sampling over `t` seconds: `(e^{A t}, ∫₀ᵗ e^{A s} ds B)` from the exponential
-/// of the block matrix `[[A, B], [0, 0]] t` (Van Loan 1978). Private to the crate.
-pub(crate) fn zoh(a: &Mat<f64>, b: &Mat<f64>, t: f64) -> (Mat<f64>, Mat<f64>) {
-    let (n, m) = (a.nrows(), b.ncols());
-    let big = Mat::from_fn(n + m, n + m, |i, j| {
-        if i < n && j < n {
-            a[(i, j)] * t
-        } else if i < n {
-            b[(i, j - n)] * t
-        } else {
-            0.0
+/// Zero-order-hold sampling over `t` seconds: `(e^{A t}, ∫₀ᵗ e^{A s} ds B)`, by
+/// [`crate::control::c2d_zoh`] (Van Loan's block exponential). The inputs are already checked, so
+/// a failure here means the exponential itself failed (A·t too large to represent).
+fn zoh(a: &Mat<f64>, b: &Mat<f64>, t: f64) -> Result<(Mat<f64>, Mat<f64>), AnalysisError> {
+    crate::control::discretize::c2d_zoh(a.as_ref(), b.as_ref(), t).map_err(|_| {
+        AnalysisError::InvalidParameter {
+            field: "h",
+            value: t,
+            reason: "the zero-order-hold exponential e^{A·h} is not representable",
         }
-    });
-    let e = expm(&big);
-    (
-        Mat::from_fn(n, n, |i, j| e[(i, j)]),
-        Mat::from_fn(n, m, |i, j| e[(i, n + j)]),
-    )
+    })
 }
 
 /// A sampled-data state-feedback loop `ξ[k+1] = Φ ξ[k] + Γ u[k]`, `u[k] = −K ξ[k]`.
@@ -250,12 +205,12 @@ pub fn sampled_loop(
     }
     let d = d as usize;
     let (n, m) = (a.nrows(), b.ncols());
-    let (phi, g_full) = zoh(a, b, h);
+    let (phi, g_full) = zoh(a, b, h)?;
     let (g0, g1) = if frac == 0.0 {
         (g_full, Mat::zeros(n, m))
     } else {
-        let (e1, g0) = zoh(a, b, h - frac);
-        let (_, gi) = zoh(a, b, frac);
+        let (e1, g0) = zoh(a, b, h - frac)?;
+        let (_, gi) = zoh(a, b, frac)?;
         (g0, &e1 * &gi)
     };
     let q = d + usize::from(frac > 0.0);
@@ -299,33 +254,4 @@ pub fn sampled_loop(
         delay_steps: d,
         delay_fraction: frac,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    #[test]
-    fn expm_of_rotation_generator() {
-        let t = 2.5;
-        let a = Mat::from_fn(2, 2, |i, j| match (i, j) {
-            (0, 1) => t,
-            (1, 0) => -t,
-            _ => 0.0,
-        });
-        let e = expm(&a);
-        let want = [[t.cos(), t.sin()], [-t.sin(), t.cos()]];
-        // Squaring amplifies the approximant's error by about 2^s·‖A‖; bound it by 64·ε·‖A‖·2^s.
-        let tol = 64.0 * f64::EPSILON * t * 8.0;
-        for i in 0..2 {
-            for j in 0..2 {
-                let err = (e[(i, j)] - want[i][j]).abs();
-                assert!(
-                    err <= tol,
-                    "expm({i},{j}) = {}, expected {}, tol {tol:e}",
-                    e[(i, j)],
-                    want[i][j]
-                );
-            }
-        }
-    }
 }

@@ -79,8 +79,6 @@ pub mod robustness;
 mod roots;
 pub mod vehicle;
 
-#[allow(unused_imports)] // crate-private ZOH helpers, kept for dedupe with control::c2d_zoh
-pub(crate) use delay::{expm, zoh};
 pub use delay::{pade, sampled_loop, with_input_delay_pade, PadeLoop, SampledLoop, MAX_PADE_ORDER};
 pub use freqresp::{discrete_frequency_response, frequency_response, FrequencyResponse};
 pub use margins::{
