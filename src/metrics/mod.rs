@@ -23,95 +23,20 @@ pub fn peak(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
-/// A one-sided power spectral density.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Psd {
-    /// Frequencies, Hz.
-    pub freq: Vec<f64>,
-    /// Density, (signal unit)²/Hz.
-    pub density: Vec<f64>,
-    /// Number of averaged segments.
-    pub segments: usize,
-}
+pub use ride::Psd;
 
-fn fft_in_place(re: &mut [f64], im: &mut [f64]) {
-    let n = re.len();
-    debug_assert!(n.is_power_of_two());
-    let mut j = 0;
-    for i in 1..n {
-        let mut bit = n >> 1;
-        while j & bit != 0 {
-            j ^= bit;
-            bit >>= 1;
-        }
-        j |= bit;
-        if i < j {
-            re.swap(i, j);
-            im.swap(i, j);
-        }
-    }
-    let mut len = 2;
-    while len <= n {
-        let ang = -std::f64::consts::TAU / len as f64;
-        for start in (0..n).step_by(len) {
-            for k in 0..len / 2 {
-                let (s, c) = (ang * k as f64).sin_cos();
-                let (a, b) = (start + k, start + k + len / 2);
-                let tr = re[b] * c - im[b] * s;
-                let ti = re[b] * s + im[b] * c;
-                re[b] = re[a] - tr;
-                im[b] = im[a] - ti;
-                re[a] += tr;
-                im[a] += ti;
-            }
-        }
-        len <<= 1;
-    }
-}
-
-/// Welch's averaged periodogram: segments of `segment` samples (rounded down to a power of two,
-/// at least 8), Hann window, 50 % overlap, each segment's mean removed, one-sided density scaled so
-/// that Σ density·Δf equals the mean square of the (mean-removed) signal. `fs` is the sampling
-/// rate, Hz. Returns `None` if the signal is shorter than one segment.
+/// Welch's averaged periodogram for the thesis simulator's spectra: segments of `segment` samples
+/// (rounded down to a power of two, at least 8), Hann window, 50 % overlap, each segment's mean
+/// removed, one-sided density scaled so that Σ density·Δf equals the mean square of the
+/// (mean-removed) signal. `fs` is the sampling rate, Hz. Returns `None` if the signal is shorter
+/// than one segment or `fs` is not positive. One estimator with [`ride::welch_psd`] (which keeps
+/// the mean).
 pub fn welch_psd(x: &[f64], fs: f64, segment: usize) -> Option<Psd> {
     let mut n = 8usize;
     while n * 2 <= segment {
         n *= 2;
     }
-    if x.len() < n || fs <= 0.0 {
-        return None;
-    }
-    let w: Vec<f64> = (0..n)
-        .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n as f64).cos())
-        .collect();
-    let u: f64 = w.iter().map(|v| v * v).sum();
-    let hop = n / 2;
-    let mut acc = vec![0.0; n / 2 + 1];
-    let mut count = 0;
-    let mut start = 0;
-    let mut re = vec![0.0; n];
-    let mut im = vec![0.0; n];
-    while start + n <= x.len() {
-        let seg = &x[start..start + n];
-        let mean = seg.iter().sum::<f64>() / n as f64;
-        for i in 0..n {
-            re[i] = (seg[i] - mean) * w[i];
-            im[i] = 0.0;
-        }
-        fft_in_place(&mut re, &mut im);
-        for (k, a) in acc.iter_mut().enumerate() {
-            let p = re[k] * re[k] + im[k] * im[k];
-            let one_sided = if k == 0 || k == n / 2 { 1.0 } else { 2.0 };
-            *a += one_sided * p / (fs * u);
-        }
-        count += 1;
-        start += hop;
-    }
-    Some(Psd {
-        freq: (0..=n / 2).map(|k| k as f64 * fs / n as f64).collect(),
-        density: acc.into_iter().map(|a| a / count as f64).collect(),
-        segments: count,
-    })
+    ride::welch_psd_mean_removed(x, fs, &ride::WelchParams { segment: n }).ok()
 }
 
 /// Standard conditions of the scfm figures: 101.325 kPa and 20 °C (68 °F), dry air, density

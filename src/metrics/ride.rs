@@ -169,6 +169,20 @@ impl Default for WelchParams {
 /// P_k = c_k |X_k|² / (fs Σ w²) averaged over segments, c_k = 2 except c = 1 at DC and Nyquist,
 /// so that Σ_k P_k df equals the mean square of the windowed signal / mean(w²).
 pub fn welch_psd(x: &[f64], fs: f64, params: &WelchParams) -> Result<Psd, RideError> {
+    welch(x, fs, params, false)
+}
+
+/// [`welch_psd`] with each segment's mean removed before windowing (the thesis simulator's
+/// spectra, [`super::welch_psd`]).
+pub(crate) fn welch_psd_mean_removed(
+    x: &[f64],
+    fs: f64,
+    params: &WelchParams,
+) -> Result<Psd, RideError> {
+    welch(x, fs, params, true)
+}
+
+fn welch(x: &[f64], fs: f64, params: &WelchParams, remove_mean: bool) -> Result<Psd, RideError> {
     check_fs(fs)?;
     check_finite(x)?;
     let l = params.segment;
@@ -196,8 +210,13 @@ pub fn welch_psd(x: &[f64], fs: f64, params: &WelchParams) -> Result<Psd, RideEr
     let (mut re, mut im) = (vec![0.0; l], vec![0.0; l]);
     for s in 0..segments {
         let seg = &x[s * hop..s * hop + l];
+        let mean = if remove_mean {
+            seg.iter().sum::<f64>() / l as f64
+        } else {
+            0.0
+        };
         for n in 0..l {
-            re[n] = seg[n] * w[n];
+            re[n] = (seg[n] - mean) * w[n];
             im[n] = 0.0;
         }
         fft(&mut re, &mut im);
