@@ -136,6 +136,36 @@ pub struct Reduction {
     /// |controlled| / |passive| at the passive resonance frequency (Sasaki's "reduced at each
     /// resonant frequency").
     pub at_resonance: f64,
+    /// (passive, controlled) response to a static track offset, from [`static_ratios`].
+    pub static_ratio: Option<(f64, f64)>,
+}
+
+/// Frequency at which the passive vehicle's static limit is evaluated, rad/s. The passive A is
+/// singular (the closed chambers' conserved air masses, which the track neither drives nor sees),
+/// so ω = 0 itself is not evaluable; at 10⁻⁴ rad/s the response differs from its limit by
+/// O((ω/ω₁)²) ≈ 10⁻⁸ relative, ω₁ ≈ 1 rad/s being the slowest track-driven passive mode.
+pub const PASSIVE_STATIC_OMEGA: f64 = 1e-4;
+
+/// The test-plant ratios of the five figures for a static track offset: (passive, controlled)
+/// carbody displacement per unit offset. Controlled: exactly at ω = 0 — A − BK is Hurwitz when
+/// the design passed its checks, so G(0) = C (−(A − BK))⁻¹ B_e + D_e; an unstable or singular loop
+/// is reported as [`AnalysisError::SingularAt`]. Passive: at [`PASSIVE_STATIC_OMEGA`].
+///
+/// With exact absolute-state feedback the controlled G(0) differs from the passive one whenever
+/// K v ≠ 0 for the static shift v of the vehicle on the offset track (the passive static
+/// response): the controller then holds a static force against the offset. The paper's
+/// drift-removed accelerometer integration avoids this (the absolute displacements it
+/// reconstructs decay at DC).
+pub fn static_ratios(m: &Model, k: &Mat<f64>) -> Result<Vec<(f64, f64)>, AnalysisError> {
+    let (p, _) = test_plant_responses(m, k, &[PASSIVE_STATIC_OMEGA])?;
+    let acl = &m.a - &m.b * k;
+    let rows = displacement_rows(m, acl.nrows());
+    let (bc, cc, dc) = excitation_model(m, &acl, &rows);
+    let g0 = frequency_response(&acl, &bc, &cc, &dc, &[0.0])?;
+    Ok(FIGURES
+        .iter()
+        .map(|&(_, o, i, _)| (p.value(0, o, i).norm(), g0.value(0, o, i).norm()))
+        .collect())
 }
 
 /// Reductions at resonance for the five figures over the grid of `passive`/`controlled`.
@@ -162,6 +192,7 @@ pub fn reductions(passive: &FrequencyResponse, controlled: &FrequencyResponse) -
                 controlled_peak: c,
                 ratio: if p.0 > 0.0 { c.0 / p.0 } else { f64::NAN },
                 at_resonance: at,
+                static_ratio: None,
             }
         })
         .collect()

@@ -97,7 +97,12 @@ pub fn run_bode(
         write_bode_csv(&stem.with_extension("csv"), &curves)?;
         write_bode_json(&stem.with_extension("json"), &curves)?;
     }
-    Ok(reductions(&p, &c))
+    let mut r = reductions(&p, &c);
+    let st = crate::analysis::vehicle::static_ratios(&ss, &k)?;
+    for (x, s) in r.iter_mut().zip(st) {
+        x.static_ratio = Some(s);
+    }
+    Ok(r)
 }
 
 /// Text table of the reductions beside the paper's claim.
@@ -108,6 +113,14 @@ pub fn reduction_table(r: &[Reduction]) -> String {
             "  Fig {:>2} {:<46} passive peak {:>8.4} at {:>6.2} rad/s; controlled there {:.3}x, controlled peak {:>8.4} at {:>6.2} rad/s ({:.3}x)\n",
             x.figure, x.title, x.passive_peak.0, x.passive_peak.1, x.at_resonance, x.controlled_peak.0, x.controlled_peak.1, x.ratio
         );
+    }
+    if r.iter().any(|x| x.static_ratio.is_some()) {
+        o += "static track offset: carbody displacement per unit offset, passive (omega -> 0) / controlled (omega = 0):\n";
+        for x in r {
+            if let Some((p, c)) = x.static_ratio {
+                o += &format!("  Fig {:>2} {:.3} / {:.3}\n", x.figure, p, c);
+            }
+        }
     }
     o
 }
