@@ -76,3 +76,96 @@ pub fn kalman(
         certificate: sol.certificate,
     })
 }
+
+/// A steady-state discrete Kalman filter (current-estimate form).
+#[derive(Clone, Debug)]
+pub struct DiscreteKalman {
+    /// Measurement-update gain M = P Cᵀ (C P Cᵀ + R)⁻¹ (n×p): x̂[k|k] = x̂[k|k−1] + M (y − C x̂).
+    pub m: Mat<f64>,
+    /// Predictor gain L = Φ M.
+    pub l: Mat<f64>,
+    /// A-priori (prediction) error covariance P, the DARE solution.
+    pub p: Mat<f64>,
+    /// A-posteriori error covariance P − M C P.
+    pub p_filtered: Mat<f64>,
+    /// Eigenvalues of Φ − L C (inside the unit circle), sorted.
+    pub estimator_eigenvalues: Vec<(f64, f64)>,
+    /// Certificate of the dual DARE.
+    pub certificate: Certificate,
+}
+
+/// Steady-state Kalman filter of x[k+1] = Φ x[k] + Γ u[k] + w[k], y[k] = C x[k] + v[k] with
+/// E(w wᵀ) = Qd, E(v vᵀ) = Rd (uncorrelated): the prediction covariance P is the stabilising
+/// solution of the dual DARE (Φᵀ, Cᵀ, Qd, Rd),
+/// P = Φ P Φᵀ − Φ P Cᵀ (C P Cᵀ + Rd)⁻¹ C P Φᵀ + Qd (Anderson & Moore, Optimal Filtering, 1979,
+/// §4.4), with the measurement-update gain M = P Cᵀ (C P Cᵀ + Rd)⁻¹. `scaling` t (optional,
+/// positive) solves in the coordinates x = diag(t) x̃ with the measurements scaled to unit noise
+/// (y = diag(√Rd_ii) ỹ), which leaves P and M unchanged in exact arithmetic but evens out
+/// mixed units. Preconditions: (Φ, C) detectable, Rd ≻ 0, Qd ⪰ 0 with no unexcited mode on the
+/// unit circle.
+pub fn dkalman(
+    phi: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    qd: MatRef<'_, f64>,
+    rd: MatRef<'_, f64>,
+    scaling: Option<&[f64]>,
+) -> Result<DiscreteKalman, ControlError> {
+    let n = phi.nrows();
+    let p = c.nrows();
+    super::error::check_shape("Phi", phi, n, n)?;
+    super::error::check_shape("C", c, p, n)?;
+    super::error::check_shape("Qd", qd, n, n)?;
+    super::error::check_shape("Rd", rd, p, p)?;
+    let t: Vec<f64> = match scaling {
+        Some(t) if t.len() == n && t.iter().all(|v| v.is_finite() && *v > 0.0) => t.to_vec(),
+        Some(t) => {
+            return Err(ControlError::DimensionMismatch {
+                matrix: "scaling",
+                expected: (n, 1),
+                found: (t.len(), 1),
+            })
+        }
+        None => vec![1.0; n],
+    };
+    let sv: Vec<f64> = (0..p)
+        .map(|i| {
+            let r = rd[(i, i)];
+            if r > 0.0 && r.is_finite() {
+                r.sqrt()
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let at = Mat::from_fn(n, n, |i, j| phi[(j, i)] * t[i] / t[j]);
+    let ct = Mat::from_fn(n, p, |i, j| c[(j, i)] * t[i] / sv[j]);
+    let qs = Mat::from_fn(n, n, |i, j| qd[(i, j)] / (t[i] * t[j]));
+    let rs = Mat::from_fn(p, p, |i, j| rd[(i, j)] / (sv[i] * sv[j]));
+    let sol = super::riccati::solve_dare(
+        at.as_ref(),
+        ct.as_ref(),
+        qs.as_ref(),
+        rs.as_ref(),
+        None,
+        &RiccatiSettings::default(),
+    )?;
+    let ps = &sol.x;
+    // M̃ = P̃ C̃ᵀ (C̃ P̃ C̃ᵀ + R̃)⁻¹ with C̃ = ctᵀ
+    let cp = ct.transpose() * ps;
+    let s = &cp * &ct + &rs;
+    use faer::linalg::solvers::Solve;
+    let mt_t = s.partial_piv_lu().solve(&cp); // (p×n) = M̃ᵀ
+    let m = Mat::from_fn(n, p, |i, j| mt_t[(j, i)] * t[i] / sv[j]);
+    let pm = Mat::from_fn(n, n, |i, j| ps[(i, j)] * t[i] * t[j]);
+    let mcp = &m * c * &pm;
+    let p_filtered = Mat::from_fn(n, n, |i, j| pm[(i, j)] - 0.5 * (mcp[(i, j)] + mcp[(j, i)]));
+    let l = phi * &m;
+    Ok(DiscreteKalman {
+        m,
+        l,
+        p: pm,
+        p_filtered,
+        estimator_eigenvalues: sol.closed_loop_eigenvalues,
+        certificate: sol.certificate,
+    })
+}
