@@ -98,7 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             Some(&spec_path),
             &out.join("validate"),
             30,
-            true,
+            &crate::sim::validation::ValidationSettings::default(),
         )?;
         let text = super::validate::summary(&v);
         write_atomic_str(&out.join("validate").join("summary.txt"), &text)?;

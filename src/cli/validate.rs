@@ -30,6 +30,22 @@ pub struct Args {
     /// with their delays (to see what the PWM hardware changes).
     #[arg(long)]
     pub mean_flow: bool,
+    /// How the digital controller obtains its state: `exact` (the plant's state, no sensors),
+    /// `paper` (Sasaki's three accelerometers integrated digitally with a 0.1 Hz drift-removing
+    /// high pass, four stroke sensors, actuator pressure transducers) or `kalman` (the same
+    /// sensors into a steady-state Kalman filter). See README "Measurements".
+    #[arg(long, value_enum, default_value_t = crate::sim::sensors::MeasurementKind::default())]
+    pub measurement: crate::sim::sensors::MeasurementKind,
+    /// Simulated sensor noise as a multiple of the nominal levels (accelerometer 2e-3 m/s²,
+    /// stroke 0.05 mm, force 25 N rms per sample); 0 switches it off.
+    #[arg(long, default_value_t = 1.0)]
+    pub sensor_noise: f64,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 0)]
+    pub noise_seed: u64,
+    /// Corner of the paper's drift-removing double integrator, Hz.
+    #[arg(long, default_value_t = crate::sim::sensors::DEFAULT_CORNER_HZ)]
+    pub integrator_corner: f64,
     /// JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -38,6 +54,10 @@ pub struct Args {
 /// Result of a validation run.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Validation {
+    /// How the sampled controller obtained its state.
+    pub measurement: crate::sim::sensors::MeasurementKind,
+    /// Simulated sensor noise, multiple of the nominal levels.
+    pub sensor_noise: f64,
     /// Test-plant sweep.
     pub sweep: Vec<SweepPoint>,
     /// Per figure: (figure, linear peak ratio, nonlinear peak ratio) controlled/passive.
@@ -55,7 +75,7 @@ pub fn run_validate(
     spec: Option<&std::path::Path>,
     out: &std::path::Path,
     points: usize,
-    pwm: bool,
+    st: &ValidationSettings,
 ) -> anyhow::Result<Validation> {
     let (s, _) = super::synth::synthesize_to(model, spec)?;
     if !crate::analysis::vehicle::has_track_inputs(&s.problem.ss) {
@@ -64,14 +84,13 @@ pub fn run_validate(
     if points < 2 {
         anyhow::bail!("--points {points}: need at least 2 frequencies");
     }
-    let st = ValidationSettings {
-        pwm,
-        ..Default::default()
-    };
+    let st = *st;
+    // bad measurement settings fail here, before the long runs
+    crate::sim::validation::controller_for(&s, &st).map_err(|e| anyhow::anyhow!("{e}"))?;
     let omegas: Vec<f64> = (0..points)
         .map(|i| 30f64.powf(i as f64 / (points - 1) as f64))
         .collect();
-    let sweep = test_plant_sweep(&s, &omegas, &st);
+    let sweep = test_plant_sweep(&s, &omegas, &st).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut reductions = Vec::new();
     let mut csv = String::from("figure,omega_rad_s,linear_passive,linear_controlled,nonlinear_passive,nonlinear_controlled\n");
     for p in &sweep {
@@ -140,7 +159,8 @@ pub fn run_validate(
             .map_err(|e| anyhow::anyhow!("{e}"))?;
     }
     // Fig 7: control cut off mid-run (vertical, 1.0 Hz, 5 mm)
-    let (tr, before, after) = cut_off_experiment(&s, 1.0, 5e-3, 30.0, 60.0, &st);
+    let (tr, before, after) =
+        cut_off_experiment(&s, 1.0, 5e-3, 30.0, 60.0, &st).map_err(|e| anyhow::anyhow!("{e}"))?;
     let stride = (tr.t.len() / 4000).max(1);
     let pick = |v: &[f64]| {
         v.iter()
@@ -170,6 +190,8 @@ pub fn run_validate(
     let random_track = crate::sim::validation::random_track(&s, 0, 10.0, 60.0, &st)
         .map_err(|e| anyhow::anyhow!("random track: {e}"))?;
     let v = Validation {
+        measurement: st.measurement,
+        sensor_noise: st.sensor_noise,
         sweep,
         reductions,
         cut_off: (before, after, after / before),
@@ -185,7 +207,7 @@ pub fn run_validate(
 
 /// Text summary.
 pub fn summary(v: &Validation) -> String {
-    let mut o = String::from("virtual test plant (nonlinear plant, sampled LQR with ZOH) — peak reductions controlled/passive:\n");
+    let mut o = format!("virtual test plant (nonlinear plant, sampled LQR with ZOH, measurement: {}, sensor noise {}x nominal) — peak reductions controlled/passive:\n", v.measurement.name(), v.sensor_noise);
     for (fig, l, n) in &v.reductions {
         o += &format!("  Fig {fig:>2}: linear (ideal loop) {l:.3}, nonlinear hardware {n:.3}\n");
     }
@@ -229,7 +251,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         args.spec.as_deref(),
         &out,
         args.points,
-        !args.mean_flow,
+        &ValidationSettings {
+            pwm: !args.mean_flow,
+            measurement: args.measurement,
+            sensor_noise: args.sensor_noise,
+            noise_seed: args.noise_seed,
+            corner_hz: args.integrator_corner,
+            ..Default::default()
+        },
     )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&v)?);

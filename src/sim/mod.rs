@@ -10,13 +10,16 @@
 //! - [`sweep`]: parametric studies with the tuning optimiser (Figs 4.3.1–4.3.4);
 //! - [`step_test`]: the blocked-actuator filling/exhausting tests of Sec 3.4;
 //! - [`railcar`]: the nonlinear 7-DOF Sasaki vehicle with its pneumatic or hydraulic hardware;
-//! - [`track`]: track irregularity spectra (FRA, ERRI B176) and their seeded synthesis.
+//! - [`track`]: track irregularity spectra (FRA, ERRI B176) and their seeded synthesis;
+//! - [`sensors`]: the digital controller's measurements (Sasaki's accelerometers and stroke
+//!   sensors, the paper's digital integration, or a Kalman estimator).
 pub mod case;
 pub mod disturbance;
 pub mod engine;
 pub mod fit;
 pub mod linear;
 pub mod railcar;
+pub mod sensors;
 pub mod step_test;
 pub mod sweep;
 pub mod track;

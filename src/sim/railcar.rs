@@ -367,13 +367,26 @@ pub enum Controller {
     /// u = −K x_lin evaluated continuously (at every integrator stage): the loop the linear
     /// closed-loop model describes exactly.
     Continuous(Mat<f64>),
-    /// u[k] = −Kd x_lin(t_k), held for one period (zero-order hold), as a digital controller.
+    /// u[k] = −Kd x̂(t_k), held for one period (zero-order hold), as a digital controller; x̂
+    /// from `measurement` ([`super::sensors`]: the exact x_lin, or the paper's sensors).
     Sampled {
         /// Gain.
         kd: Mat<f64>,
         /// Control period, s.
         period: f64,
+        /// How the controller obtains its state.
+        measurement: super::sensors::Measurement,
     },
+}
+
+impl Controller {
+    /// A fresh run of the sampled controller's measurement (exact for the other controllers).
+    fn measurement_run(&self) -> super::sensors::MeasurementRun {
+        match self {
+            Controller::Sampled { measurement, .. } => measurement.start(),
+            _ => super::sensors::Measurement::Exact.start(),
+        }
+    }
 }
 
 fn gain_times(k: &Mat<f64>, z: &[f64], u: &mut [f64]) {
@@ -495,6 +508,7 @@ pub fn run_sine(
         Controller::Sampled { period, .. } => ((period / h).round() as usize).max(1),
         _ => 1,
     };
+    let mut meas = ctl.measurement_run();
     let mut tr = RailcarTrace::default();
     let rec = |tr: &mut RailcarTrace, t: f64, x: &[f64]| {
         tr.t.push(t);
@@ -512,7 +526,7 @@ pub fn run_sine(
         } else if let Controller::Sampled { kd, .. } = ctl {
             if step % sample_every == 0 {
                 test_plant_sine(ch, amplitude, omega, t, &mut w);
-                gain_times(kd, &plant.linear_state(&x, &w), &mut u);
+                meas.control(plant, kd, &x, &w, &mut u);
             }
         }
         let mut eval = |tt: f64, xv: &[f64], dxv: &mut [f64]| {
@@ -568,6 +582,7 @@ pub fn run_with_disturbance(
     let mut u = vec![0.0; nu];
     let mut rk = Rk4::new(n);
     let mut dx_rec = vec![0.0; n];
+    let mut meas = ctl.measurement_run();
     let steps = ((t_end / dt).round() as usize).min(w_grid.len().saturating_sub(1) / 2);
     let h = dt;
     let sample_every = match ctl {
@@ -581,7 +596,7 @@ pub fn run_with_disturbance(
         let w2 = &w_grid[2 * step + 2];
         if let Controller::Sampled { kd, .. } = ctl {
             if step % sample_every == 0 {
-                gain_times(kd, &plant.linear_state(&x, w0), &mut u);
+                meas.control(plant, kd, &x, w0, &mut u);
             }
         }
         let mut eval = |xv: &[f64], w: &[f64; 5], dxv: &mut [f64]| {
@@ -704,6 +719,7 @@ pub fn run_sine_pwm(
     vehicle: &Vehicle,
     kd: &Mat<f64>,
     period: f64,
+    measurement: &super::sensors::Measurement,
     nu: usize,
     ch: Channel,
     amplitude: f64,
@@ -714,6 +730,7 @@ pub fn run_sine_pwm(
     coords: [Option<usize>; 3],
 ) -> Result<RailcarTrace, String> {
     let mut bank = ValveBank::new(plant, vehicle)?;
+    let mut meas = measurement.start();
     let mut x = plant.initial_state();
     let n = x.len();
     let mut w = vec![0.0; 5];
@@ -737,7 +754,7 @@ pub fn run_sine_pwm(
         if cut_off.is_some_and(|tc| t0 >= tc) {
             u.iter_mut().for_each(|v| *v = 0.0);
         } else {
-            gain_times(kd, &plant.linear_state(&x, &w), &mut u);
+            meas.control(plant, kd, &x, &w, &mut u);
         }
         bank.command(t0, &u, &x)?;
         let mut cuts: Vec<f64> = (1..substeps).map(|j| t0 + j as f64 * h).collect();

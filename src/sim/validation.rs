@@ -5,6 +5,7 @@ use super::railcar::{
     amplitude_at, run_sine, run_sine_pwm, run_with_disturbance, Channel, Controller, RailcarPlant,
     RailcarTrace,
 };
+use super::sensors::{Measurement, MeasurementKind, SensorNoise};
 use crate::analysis::vehicle::{test_plant_responses, FIGURES};
 use crate::synth::Synthesis;
 use rayon::prelude::*;
@@ -26,6 +27,14 @@ pub struct ValidationSettings {
     /// Drive pneumatic actuators through their PWM valve sets with delays (true, the hardware
     /// as built) or by the mean-flow model (false).
     pub pwm: bool,
+    /// How the sampled controller obtains its state ([`super::sensors`]).
+    pub measurement: MeasurementKind,
+    /// Simulated sensor noise as a multiple of [`SensorNoise::NOMINAL`] (0: off).
+    pub sensor_noise: f64,
+    /// Seed of the sensor noise.
+    pub noise_seed: u64,
+    /// Corner of the paper's leaky double integrator, Hz.
+    pub corner_hz: f64,
 }
 
 impl Default for ValidationSettings {
@@ -37,6 +46,10 @@ impl Default for ValidationSettings {
             dt_fraction: 4,
             settle: 12.0,
             pwm: true,
+            measurement: MeasurementKind::default(),
+            sensor_noise: 1.0,
+            noise_seed: 0,
+            corner_hz: super::sensors::DEFAULT_CORNER_HZ,
         }
     }
 }
@@ -58,14 +71,38 @@ pub struct SweepPoint {
     pub nonlinear_controlled: f64,
 }
 
-/// The sampled controller of a synthesis (or the continuous one when no period is set).
+/// The sampled controller of a synthesis on the exact state (or the continuous one when no
+/// period is set).
 pub fn controller_of(s: &Synthesis) -> Controller {
     match &s.sampled {
         Some(d) => Controller::Sampled {
             kd: d.solution.k.clone(),
             period: d.period,
+            measurement: Measurement::Exact,
         },
         None => Controller::Continuous(s.care.k.clone()),
+    }
+}
+
+/// The sampled controller of a synthesis with the measurement the settings ask for (the
+/// continuous controller, on the exact state, when no period is set).
+pub fn controller_for(s: &Synthesis, st: &ValidationSettings) -> Result<Controller, String> {
+    match &s.sampled {
+        Some(d) => Ok(Controller::Sampled {
+            kd: d.solution.k.clone(),
+            period: d.period,
+            measurement: Measurement::new(
+                st.measurement,
+                &s.problem.vehicle,
+                &s.problem.ss,
+                d.period,
+                SensorNoise::scaled(st.sensor_noise).map_err(|e| e.to_string())?,
+                st.noise_seed,
+                st.corner_hz,
+            )
+            .map_err(|e| e.to_string())?,
+        }),
+        None => Ok(Controller::Continuous(s.care.k.clone())),
     }
 }
 
@@ -80,11 +117,15 @@ fn step(s: &Synthesis, st: &ValidationSettings) -> f64 {
 }
 
 /// The virtual test-plant sweep over `omegas` (rad/s), in parallel.
-pub fn test_plant_sweep(s: &Synthesis, omegas: &[f64], st: &ValidationSettings) -> Vec<SweepPoint> {
+pub fn test_plant_sweep(
+    s: &Synthesis,
+    omegas: &[f64],
+    st: &ValidationSettings,
+) -> Result<Vec<SweepPoint>, String> {
     let ss = &s.problem.ss;
     let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
     let plant = RailcarPlant::new(&s.problem.vehicle, ss, inputs);
-    let ctl = controller_of(s);
+    let ctl = controller_for(s, st)?;
     let lin = test_plant_responses(ss, &s.care.k, omegas).ok();
     let chans = [
         (Channel::Vertical, st.vertical),
@@ -141,7 +182,7 @@ pub fn test_plant_sweep(s: &Synthesis, omegas: &[f64], st: &ValidationSettings) 
             });
         }
     }
-    out
+    Ok(out)
 }
 
 /// Sasaki Fig 7: vertical excitation with the control on, cut off at `t_cut`; returns the trace
@@ -153,7 +194,7 @@ pub fn cut_off_experiment(
     t_cut: f64,
     t_end: f64,
     st: &ValidationSettings,
-) -> (super::railcar::RailcarTrace, f64, f64) {
+) -> Result<(super::railcar::RailcarTrace, f64, f64), String> {
     let ss = &s.problem.ss;
     let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
     let plant = RailcarPlant::new(&s.problem.vehicle, ss, inputs);
@@ -161,7 +202,7 @@ pub fn cut_off_experiment(
     let tr = sine_run(
         s,
         &plant,
-        &controller_of(s),
+        &controller_for(s, st)?,
         Channel::Vertical,
         amplitude,
         w,
@@ -173,7 +214,7 @@ pub fn cut_off_experiment(
     let n_cut = tr.t.iter().position(|&t| t >= t_cut).unwrap_or(tr.t.len());
     let before = amplitude_at(&tr.t[..n_cut], &tr.z[..n_cut], w, (t_cut - 5.0).max(0.0));
     let after = amplitude_at(&tr.t, &tr.z, w, t_end - 5.0);
-    (tr, before, after)
+    Ok((tr, before, after))
 }
 
 /// Ride figures of one random-track run.
@@ -200,11 +241,11 @@ pub struct RandomTrack {
     pub track: String,
     /// Nonlinear plant, valves closed.
     pub nonlinear_passive: RideFigures,
-    /// Nonlinear plant, sampled LQR.
+    /// Nonlinear plant, sampled LQR on the measurement of the settings.
     pub nonlinear_controlled: RideFigures,
     /// Linear model, valves closed.
     pub linear_passive: RideFigures,
-    /// Linear model, sampled LQR (same ZOH controller).
+    /// Linear model, sampled LQR (same ZOH controller) on the exact state.
     pub linear_controlled: RideFigures,
 }
 
@@ -367,7 +408,7 @@ pub fn random_track(
         }
         figures(&acc, &strokes, fs)
     };
-    let ctl = controller_of(s);
+    let ctl = controller_for(s, st)?;
     let kd = match &ctl {
         Controller::Sampled { kd, .. } => kd.clone(),
         Controller::Continuous(k) => k.clone(),
@@ -417,12 +458,22 @@ fn sine_run(
         .actuators
         .iter()
         .any(|x| x.pneumatic.is_some());
-    if let (true, true, Controller::Sampled { kd, period }) = (st.pwm, pneumatic, ctl) {
+    if let (
+        true,
+        true,
+        Controller::Sampled {
+            kd,
+            period,
+            measurement,
+        },
+    ) = (st.pwm, pneumatic, ctl)
+    {
         match run_sine_pwm(
             plant,
             &s.problem.vehicle,
             kd,
             *period,
+            measurement,
             ss.b.ncols(),
             ch,
             a,
