@@ -14,7 +14,7 @@ fn synth(m: &str) -> skyhook::synth::Synthesis {
 fn pneumatic_cut_off_grows_vibration_about_threefold() {
     let s = synth("sasaki-pneumatic");
     let (_, before, after) =
-        cut_off_experiment(&s, 1.0, 5e-3, 30.0, 60.0, &ValidationSettings::default());
+        cut_off_experiment(&s, 1.0, 5e-3, 30.0, 60.0, &ValidationSettings::default()).unwrap();
     let r = after / before;
     eprintln!("pneumatic cut-off: {before:.4e} → {after:.4e} m, ratio {r:.3}");
     assert!((2.0..5.0).contains(&r), "ratio {r}");
@@ -27,7 +27,7 @@ fn pneumatic_cut_off_grows_vibration_about_threefold() {
 fn hydraulic_reduces_vertical_vibration_at_least_by_half() {
     let s = synth("sasaki-hydraulic");
     let (_, before, after) =
-        cut_off_experiment(&s, 1.2, 4e-3, 30.0, 60.0, &ValidationSettings::default());
+        cut_off_experiment(&s, 1.2, 4e-3, 30.0, 60.0, &ValidationSettings::default()).unwrap();
     let red = 1.0 - before / after;
     eprintln!(
         "hydraulic: controlled {before:.4e} m, uncontrolled {after:.4e} m, reduction {:.1} %",
@@ -45,7 +45,7 @@ fn hydraulic_reduces_vertical_vibration_at_least_by_half() {
 fn pneumatic_test_plant_reduces_every_response() {
     let s = synth("sasaki-pneumatic");
     let omegas: Vec<f64> = (0..12).map(|i| 2.0 * 5f64.powf(i as f64 / 11.0)).collect();
-    let pts = test_plant_sweep(&s, &omegas, &ValidationSettings::default());
+    let pts = test_plant_sweep(&s, &omegas, &ValidationSettings::default()).unwrap();
     for fig in [9u32, 10, 11, 12, 13] {
         let f: Vec<_> = pts.iter().filter(|p| p.figure == fig).collect();
         let pk = |g: &dyn Fn(&&skyhook::sim::validation::SweepPoint) -> f64| {
@@ -65,8 +65,8 @@ fn pneumatic_test_plant_reduces_every_response() {
 fn same_inputs_same_figures() {
     let s = synth("sasaki-pneumatic");
     let om = [3.0, 7.0];
-    let a = test_plant_sweep(&s, &om, &ValidationSettings::default());
-    let b = test_plant_sweep(&s, &om, &ValidationSettings::default());
+    let a = test_plant_sweep(&s, &om, &ValidationSettings::default()).unwrap();
+    let b = test_plant_sweep(&s, &om, &ValidationSettings::default()).unwrap();
     for (x, y) in a.iter().zip(&b) {
         assert_eq!(
             x.nonlinear_controlled.to_bits(),
