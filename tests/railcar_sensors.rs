@@ -101,6 +101,14 @@ fn layout_and_bad_settings() {
     assert!(Integrator::new(f64::NAN, 0.01).is_err());
     assert!(Integrator::new(100.0, 0.01).is_err());
     assert!(SensorNoise::scaled(-1.0).is_err());
+    // the Kalman option on the hydraulic vehicle: a clear error, no panic (README)
+    let h = synth("sasaki-hydraulic");
+    let st = ValidationSettings {
+        measurement: MeasurementKind::Kalman,
+        ..Default::default()
+    };
+    let e = skyhook::sim::validation::controller_for(&h, &st).unwrap_err();
+    assert!(e.contains("Kalman estimator"), "{e}");
 }
 
 /// The paper's reconstruction on the nonlinear plant (valves closed), vertical sine of 0.1 mm at

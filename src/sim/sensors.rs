@@ -62,8 +62,10 @@
 //!
 //!    Corner [`DEFAULT_CORNER_HZ`] = 0.1 Hz, below the 0.56–1.12 Hz carbody modes of the Sasaki
 //!    vehicles: the phase lead of X̂ is atan(√2 r / (1 − r²)) with r = f_c/f, i.e. 14.7° at the
-//!    0.56 Hz sway mode, 9.3° at 0.89 Hz (roll), 7.3° at 1.12 Hz (bounce); the gain error
-//!    1 − 1/√(1 + r⁴) is below 0.1 % at all three. Noise: white accelerometer noise of rms σ per
+//!    0.56 Hz sway mode, 9.2° at 0.89 Hz (roll), 7.2° at 1.12 Hz (bounce); the gain error
+//!    1 − 1/√(1 + r⁴) is below 0.1 % at all three, plus the Tustin warping, ≈ (ωh)²/6 = 0.2 % at
+//!    1.12 Hz. A constant accelerometer bias a₀ leaves x̂ offset by a₀/ω_c² (1 mg: 25 mm; the
+//!    simulated sensors have none). Measured closed-loop cost: README "Measurements". Noise: white accelerometer noise of rms σ per
 //!    sample (two-sided density σ²h) gives x̂ an rms σ√(h/(4ζω_c³)) and v̂ σ√(h/(4ζω_c)) — at the
 //!    nominal 2e-3 m/s² and 0.1 Hz: 0.31 mm and 0.19 mm/s, the price of the low corner.
 //! 3. Truck from the strokes: s = J_s,c q_c + J_s,t q_t with J_s,t square (four strokes for the four
@@ -102,6 +104,10 @@
 //! x̂[k|k] = x̂[k|k−1] + M (y[k] − Du u[k−1] − C x̂[k|k−1]),   M = P Cᵀ (C P Cᵀ + R)⁻¹,
 //! u[k] = −Kd x̂[k|k],   x̂[k+1|k] = Φ x̂[k|k] + Γ u[k].
 //! ```
+//!
+//! The design is solved in balanced coordinates (the LQR synthesis's diagonal balancing) with the
+//! readings scaled to unit noise. It succeeds for the pneumatic vehicles; for the hydraulic ones
+//! the dual DARE fails (not yet diagnosed) and [`Measurement::new`] returns that error.
 use crate::control::kalman::{dkalman, DiscreteKalman};
 use crate::linear::StateSpace;
 use crate::model::vehicle::ActuatorKind;
@@ -754,8 +760,8 @@ impl KalmanDesign {
             .map_err(|e| {
                 err(format!(
                     "the dual DARE (Φᵀ, Cᵀ, Q_d, R) failed: {e} (in the dual problem \"not \
-                     stabilisable\" reads \"not detectable from the sensors\"; the hydraulic \
-                     vehicles' volume integrators are not handled yet: use --measurement paper)"
+                     stabilisable\" reads \"not detectable from the sensors\"; the Kalman option \
+                     does not handle the hydraulic vehicles yet: use --measurement paper)"
                 ))
             })?;
         Ok(KalmanDesign {
