@@ -1,5 +1,7 @@
 //! Issue 6: the paper's bench-test claims on the nonlinear 7-DOF plant with the sampled LQR
-//! (Sasaki et al. 1994, Bench Test section, Figs 7–13), and determinism.
+//! (Sasaki et al. 1994, Bench Test section, Figs 7–13), and determinism. The default settings:
+//! PWM valve sets, the paper's sensors with the nominal (seeded) noise; the other measurement
+//! options are in tests/railcar_sensors.rs.
 use skyhook::sim::validation::{cut_off_experiment, test_plant_sweep, ValidationSettings};
 
 fn synth(m: &str) -> skyhook::synth::Synthesis {
@@ -8,7 +10,7 @@ fn synth(m: &str) -> skyhook::synth::Synthesis {
 }
 
 /// Fig 7 (pneumatic, vertical excitation 1.0 Hz, 5 mm): "The vibration of carbody is increased
-/// about 3 times after cutting off the control." Ours: 3.13× with the PWM valve sets (README). The band 2–5 reads "about
+/// about 3 times after cutting off the control." Ours: 3.04× with the PWM valve sets and the paper's sensors (README). The band 2–5 reads "about
 /// 3" loosely because the paper's vehicle parameters and weights are unknown; it is not tuned.
 #[test]
 fn pneumatic_cut_off_grows_vibration_about_threefold() {
@@ -38,8 +40,10 @@ fn hydraulic_reduces_vertical_vibration_at_least_by_half() {
 
 /// Figs 9–13 on the virtual test plant (nonlinear plant, sampled gain, 5 mm / 6.7 mrad
 /// excitation): the three target modes are reduced to about 1/2 or less at resonance and the
-/// cross responses are reduced too, with the PWM valve sets and their delays. The measured values
-/// are printed (README: 0.39, 0.33, 0.14, 0.16, 0.17 on validate's 30-point grid). The bounds (0.6 for the target modes, 1 for the cross responses) are
+/// cross responses are reduced too, with the PWM valve sets and their delays and the paper's
+/// sensors. The measured values are printed (README: 0.57, 0.44, 0.13, 0.23, 0.17 on validate's
+/// 30-point grid; 0.57 for Fig 9 here too, close to the bound: the paper's integrator costs
+/// vertical reduction, README "Measurements"). The bounds (0.6 for the target modes, 1 for the cross responses) are
 /// the paper's claims read as "about 1/2 or better" and "reduced".
 #[test]
 fn pneumatic_test_plant_reduces_every_response() {

@@ -5,8 +5,9 @@
 //! laminar chokes, flow-valve lag and limit).
 //!
 //! State: x = [q, q̇, actuator states] with two chamber pressures (Pa) per pneumatic actuator and
-//! (V, Q_valve) per hydraulic actuator. The controller sees the linear model's state
-//! ([`RailcarPlant::linear_state`]: the interleaved q, q̇ and the actuator force or volume).
+//! (V, Q_valve) per hydraulic actuator. The controller acts on the linear model's state
+//! ([`RailcarPlant::linear_state`]: the interleaved q, q̇ and the actuator force or volume),
+//! exactly or as reconstructed from sensors ([`super::sensors`]).
 //!
 //! The pneumatic valve sets are modelled by their mean flow over a PWM period (duty × full-open
 //! flow, [`crate::physics::pneumatic`]); the PWM sequence and valve delays are the next
