@@ -101,14 +101,6 @@ fn layout_and_bad_settings() {
     assert!(Integrator::new(f64::NAN, 0.01).is_err());
     assert!(Integrator::new(100.0, 0.01).is_err());
     assert!(SensorNoise::scaled(-1.0).is_err());
-    // the Kalman option on the hydraulic vehicle: a clear error, no panic (README)
-    let h = synth("sasaki-hydraulic");
-    let st = ValidationSettings {
-        measurement: MeasurementKind::Kalman,
-        ..Default::default()
-    };
-    let e = skyhook::sim::validation::controller_for(&h, &st).unwrap_err();
-    assert!(e.contains("Kalman estimator"), "{e}");
 }
 
 /// The paper's reconstruction on the nonlinear plant (valves closed), vertical sine of 0.1 mm at
@@ -209,17 +201,25 @@ fn paper_reconstruction_on_the_plant_within_the_filter_bound() {
 /// from P₀ = 0 rises monotonically (the recursion is monotone and Q_d ⪰ 0) and from a large
 /// P₀ = P + 100·diag(P) it falls, and both reach the DARE's P; after N steps the remaining gap is
 /// below ρ^{2N} times the start (ρ the spectral radius of Φ − LC), plus the DARE's own forward
-/// error; (2) noise-free, the estimation error of the filter on the linear model decays to zero.
+/// error, with an allowance of 1e3 for the conditioning of the eigenvector basis of Φ − LC (not
+/// computed) on both; (2) noise-free, the estimation error of the filter on the linear model
+/// decays to zero. Both vehicles (the hydraulic one has the slowest estimator mode, ρ ≈ 0.9998).
 #[test]
 fn kalman_covariance_and_estimate_converge_on_the_linear_model() {
-    let s = synth("sasaki-pneumatic");
+    for m in ["sasaki-pneumatic", "sasaki-hydraulic"] {
+        kalman_converges(m);
+    }
+}
+
+fn kalman_converges(m: &str) {
+    let s = synth(m);
     let ss = &s.problem.ss;
     let h = s.sampled.as_ref().unwrap().period;
     let layout = SensorLayout::default_for(&s.problem.vehicle).unwrap();
     let sens = Sensors::new(&s.problem.vehicle, ss, layout, SensorNoise::NOMINAL, 0).unwrap();
     let t0 = std::time::Instant::now();
     let d = KalmanDesign::new(&s.problem.vehicle, ss, &sens, h).unwrap();
-    eprintln!("Kalman design: {:.2} s", t0.elapsed().as_secs_f64());
+    eprintln!("{m}: Kalman design {:.2} s", t0.elapsed().as_secs_f64());
     let n = d.phi.nrows();
     let rho = d
         .filter
@@ -312,6 +312,7 @@ fn kalman_covariance_and_estimate_converge_on_the_linear_model() {
 /// Fig 7, bounds as in tests/railcar_validation.rs: target modes below 0.6, cross responses below
 /// 1, cut-off growth 2–5×), on a 10-point grid around the resonances (0.4–1.6 Hz). The default
 /// option (paper) is also covered by tests/railcar_validation.rs on its 12-point grid.
+/// The hydraulic vehicle is held to its own claim, Fig 8.
 #[test]
 fn closed_loop_keeps_the_reductions_with_every_measurement() {
     let s = synth("sasaki-pneumatic");
@@ -339,6 +340,23 @@ fn closed_loop_keeps_the_reductions_with_every_measurement() {
         let (_, before, after) = cut_off_experiment(&s, 1.0, 5e-3, 30.0, 60.0, &st).unwrap();
         eprintln!("{}: cut-off growth {:.3}", kind.name(), after / before);
         assert!((2.0..5.0).contains(&(after / before)));
+    }
+    // Fig 8 (hydraulic, vertical 1.2 Hz, 4 mm): at least the paper's 50 % reduction with every
+    // measurement (bound as in tests/railcar_validation.rs)
+    let h = synth("sasaki-hydraulic");
+    for kind in [
+        MeasurementKind::Exact,
+        MeasurementKind::Paper,
+        MeasurementKind::Kalman,
+    ] {
+        let st = ValidationSettings {
+            measurement: kind,
+            ..Default::default()
+        };
+        let (_, before, after) = cut_off_experiment(&h, 1.2, 4e-3, 30.0, 60.0, &st).unwrap();
+        let red = 1.0 - before / after;
+        eprintln!("hydraulic {}: reduction {:.1} %", kind.name(), 100.0 * red);
+        assert!(red >= 0.5, "{}: reduction {red}", kind.name());
     }
 }
 

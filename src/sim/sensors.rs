@@ -64,14 +64,16 @@
 //!    vehicles: the phase lead of X̂ is atan(√2 r / (1 − r²)) with r = f_c/f, i.e. 14.7° at the
 //!    0.56 Hz sway mode, 9.2° at 0.89 Hz (roll), 7.2° at 1.12 Hz (bounce); the gain error
 //!    1 − 1/√(1 + r⁴) is below 0.1 % at all three, plus the Tustin warping, ≈ (ωh)²/6 = 0.2 % at
-//!    1.12 Hz. A constant accelerometer bias a₀ leaves x̂ offset by a₀/ω_c² (1 mg: 25 mm; the
-//!    simulated sensors have none). Measured closed-loop cost: README "Measurements". Noise: white accelerometer noise of rms σ per
-//!    sample (two-sided density σ²h) gives x̂ an rms σ√(h/(4ζω_c³)) and v̂ σ√(h/(4ζω_c)) — at the
-//!    nominal 2e-3 m/s² and 0.1 Hz: 0.31 mm and 0.19 mm/s, the price of the low corner.
+//!    1.12 Hz (pneumatic, h = 16.7 ms). A constant accelerometer bias a₀ leaves x̂ offset by
+//!    a₀/ω_c² (1 mg: 25 mm; the simulated sensors have none). Measured closed-loop cost: README
+//!    "Measurements". Noise: white accelerometer noise of rms σ per sample (two-sided density
+//!    σ²h) gives x̂ an rms σ√(h/(4ζω_c³)) and v̂ σ√(h/(4ζω_c)) — at the nominal 2e-3 m/s², 0.1 Hz
+//!    and h = 16.7 ms: 0.31 mm and 0.19 mm/s, the price of the low corner.
 //! 3. Truck from the strokes: s = J_s,c q_c + J_s,t q_t with J_s,t square (four strokes for the four
 //!    truck coordinates), so q̂_t = J_s,t⁻¹(s − J_s,c q̂_c) and q̂̇_t = J_s,t⁻¹(ṡ − J_s,c q̂̇_c), the
 //!    stroke rate ṡ by the backward difference (s[k] − s[k−1])/h: a half-period delay (phase lag
-//!    ωh/2 = 3.6° at 1.2 Hz, 22° at the 7.5 Hz truck bounce) and gain sin(ωh/2)/(ωh/2).
+//!    ωh/2 = 3.6° at 1.2 Hz, 22° at the 7.5 Hz truck bounce, h = 16.7 ms) and gain
+//!    sin(ωh/2)/(ωh/2).
 //! 4. Actuator states from the pressure transducers (above). The 17-vector is assembled in the
 //!    linear model's order.
 //!
@@ -96,8 +98,10 @@
 //! difference swallows (README) — (hydraulic: 16 % of the flow limit). Discretised exactly:
 //! (Φ, Γ) by [`crate::control::discretize::c2d_zoh`], Q_d = ∫₀ʰ e^{As} G Q_c Gᵀ e^{Aᵀs} ds by Van
 //! Loan's block exponential. Measurement noise R = diag(σ²) of the nominal [`SensorNoise`] (used
-//! for the design even when the simulated noise is switched off: R must be positive definite).
-//! The prediction covariance P solves the dual DARE (Φᵀ, Cᵀ, Q_d, R) ([`crate::control::dkalman`]),
+//! for the design even when the simulated noise is switched off: R must be positive definite; the
+//! hydraulic volume, read exactly, enters with a design floor of 1e-8 m³).
+//! The prediction covariance P solves the dual DARE (Φᵀ, Cᵀ, Q_d, R)
+//! ([`crate::control::kalman::dkalman`]),
 //! and at each control instant
 //!
 //! ```text
@@ -105,9 +109,8 @@
 //! u[k] = −Kd x̂[k|k],   x̂[k+1|k] = Φ x̂[k|k] + Γ u[k].
 //! ```
 //!
-//! The design is solved in balanced coordinates (the LQR synthesis's diagonal balancing) with the
-//! readings scaled to unit noise. It succeeds for the pneumatic vehicles; for the hydraulic ones
-//! the dual DARE fails (not yet diagnosed) and [`Measurement::new`] returns that error.
+//! The design is solved in coordinates scaled by the approximate error standard deviations (√P_ii
+//! after 400 steps of the covariance recursion) with the readings scaled to unit noise.
 use crate::control::kalman::{dkalman, DiscreteKalman};
 use crate::linear::StateSpace;
 use crate::model::vehicle::ActuatorKind;
@@ -754,14 +757,38 @@ impl KalmanDesign {
         // hydraulic volume: read exactly; a design floor keeps R positive definite
         let floor = |i: usize| if sig[i] > 0.0 { sig[i] } else { 1e-8 };
         let rd = Mat::from_fn(p, p, |i, j| if i == j { floor(i) * floor(i) } else { 0.0 });
-        // balanced coordinates x = T x̃ (powers of two, exact), as the LQR synthesis does
-        let t = crate::synth::balance(&a);
+        // scaled coordinates x = T x̃ with t_i ≈ √P_ii: 400 steps of the covariance recursion
+        // from P = Q_d (monotone towards P, which only sets the scale); the slow estimator modes
+        // (ρ ≈ 0.9998 per period for the hydraulic vehicle) need this: with the balancing of A
+        // alone the pencil's norm hides their distance from the unit circle
+        let t = {
+            use faer::linalg::solvers::Solve;
+            let mut pk = qd.clone();
+            for _ in 0..400 {
+                let sm = &c * &pk * c.transpose() + &rd;
+                let cp = &c * &pk;
+                let k = sm.partial_piv_lu().solve(&cp);
+                let pf = &pk - cp.transpose() * k;
+                let nx = &phi * pf * phi.transpose() + &qd;
+                pk = Mat::from_fn(na, na, |i, j| 0.5 * (nx[(i, j)] + nx[(j, i)]));
+            }
+            let bal = crate::synth::balance(&a);
+            (0..na)
+                .map(|i| {
+                    let v = pk[(i, i)].sqrt();
+                    if v.is_finite() && v > 0.0 {
+                        v
+                    } else {
+                        bal[i]
+                    }
+                })
+                .collect::<Vec<f64>>()
+        };
         let filter = dkalman(phi.as_ref(), c.as_ref(), qd.as_ref(), rd.as_ref(), Some(&t))
             .map_err(|e| {
                 err(format!(
                     "the dual DARE (Φᵀ, Cᵀ, Q_d, R) failed: {e} (in the dual problem \"not \
-                     stabilisable\" reads \"not detectable from the sensors\"; the Kalman option \
-                     does not handle the hydraulic vehicles yet: use --measurement paper)"
+                     stabilisable\" reads \"not detectable from the sensors\")"
                 ))
             })?;
         Ok(KalmanDesign {
