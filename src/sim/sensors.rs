@@ -760,7 +760,7 @@ impl KalmanDesign {
         // scaled coordinates x = T x̃ with t_i ≈ √P_ii: 400 steps of the covariance recursion
         // from P = Q_d (monotone towards P, which only sets the scale); the slow estimator modes
         // (ρ ≈ 0.9998 per period for the hydraulic vehicle) need this: with the balancing of A
-        // alone the pencil's norm hides their distance from the unit circle
+        // alone the DARE failed for that vehicle (README)
         let t = {
             use faer::linalg::solvers::Solve;
             let mut pk = qd.clone();
