@@ -450,3 +450,58 @@ fn shaping_filter_state_space_realises_h_and_the_track_variance() {
         );
     }
 }
+
+/// The wheelbase filter: the filtered irregularity is the mean of the two axles' inputs
+/// (x ± a) in every channel, rates included, and it has zeros at λ = 4a/(2k+1). Tolerance: the
+/// two sides are the same cosine sums regrouped, so they agree to rounding, ~1e-15 relative to
+/// Σ|a_k| (1e-12 allowed).
+#[test]
+fn wheelbase_filter_is_the_mean_of_the_two_axles_and_has_its_zeros() {
+    let spec = TrackSpectrum::erri_low();
+    let params = SynthesisParams {
+        components: 300,
+        seed: 7,
+        ..Default::default()
+    };
+    let tr = TrackIrregularity::new(&spec, &params).unwrap();
+    let a = 1.28;
+    let v = 33.33;
+    let f = tr.wheelbase_filtered(a).unwrap();
+    let scale: f64 = tr.vertical.amplitude.iter().map(|x| x.abs()).sum::<f64>() * 10.0 * v;
+    for i in 0..200 {
+        let t = 0.037 * i as f64;
+        let (lead, trail) = (tr.disturbance(t + a / v, v), tr.disturbance(t - a / v, v));
+        let got = f.disturbance(t, v);
+        for c in 0..5 {
+            let want = 0.5 * (lead[c] + trail[c]);
+            assert!(
+                (got[c] - want).abs() < 1e-12 * scale,
+                "t {t} channel {c}: {} vs {want}",
+                got[c]
+            );
+        }
+    }
+    // zeros: a single cosine at λ = 4a/(2k+1) vanishes after the filter
+    for k in 0..3 {
+        let lambda = 4.0 * a / (2 * k + 1) as f64;
+        let om = 2.0 * std::f64::consts::PI / lambda;
+        let one = skyhook::sim::track::CosineSum {
+            amplitude: vec![1e-3],
+            wavenumber: vec![om],
+            phase: vec![0.3],
+            d_omega: 0.01,
+        };
+        let t1 = TrackIrregularity {
+            vertical: one.clone(),
+            alignment: one.clone(),
+            cross_level: one,
+        };
+        let g = t1.wheelbase_filtered(a).unwrap();
+        for i in 0..20 {
+            let w = g.disturbance(0.01 * i as f64, v);
+            assert!(w.iter().all(|x| x.abs() < 1e-15), "λ = {lambda}: {w:?}");
+        }
+    }
+    assert!(tr.wheelbase_filtered(f64::NAN).is_err());
+    assert!(tr.wheelbase_filtered(-1.0).is_err());
+}

@@ -500,6 +500,46 @@ impl TrackIrregularity {
         }
     }
 
+    /// The input of a rigid truck of half wheelbase `a` whose two wheelsets run over this
+    /// irregularity at x ± a: the mean of the two axles' inputs, (y(x + a) + y(x − a))/2, for
+    /// every channel (the leading axle sees what the trailing one sees 2a/V later).
+    ///
+    /// Why the mean is exact for Sasaki's 7-DOF model: its truck has no pitch coordinate, and
+    /// the track acts only through sums over the two wheelsets — the leading and trailing axle
+    /// springs (and dampers) on the truck's vertical and roll coordinates, Σ_j k (z0_j − z) =
+    /// 2k (z̄0 − z); the creep yaw moment −2 f11 d0 λ/r0 Σ_j (y + x_j ψ − y0_j) =
+    /// −4 f11 d0 λ/r0 (y − ȳ0) (the x_j ψ terms cancel); the lateral creepage
+    /// (ẏ_j − ẏ0_j)/V − (ψ − y0_j') = ẏ_j/V − ψ does not contain y0 at all (railway.md §2). So
+    /// the five inputs at the truck centre are exactly the axle means. Per cosine,
+    /// (cos(Ω(x + a) + φ) + cos(Ω(x − a) + φ))/2 = cos(Ωa) cos(Ωx + φ): the *wheelbase filter*
+    /// H(Ω) = cos(Ωa), applied here by scaling each amplitude (no extra cost per evaluation). Its
+    /// zeros are at Ωa = π/2 + kπ, wavelengths λ = 4a/(2k + 1) (twice the wheelbase 2a over an odd
+    /// number: 5.12 m, 1.71 m, 1.02 m for a = 1.28 m); the wavelengths 2a/k are the zeros of the
+    /// difference (pitch) filter sin(Ωa), which this model has no coordinate for.
+    pub fn wheelbase_filtered(&self, a: f64) -> Result<TrackIrregularity, TrackError> {
+        if !(a.is_finite() && a >= 0.0) {
+            return Err(TrackError::Parameter {
+                field: "half_wheelbase",
+                value: a,
+                expected: "finite and >= 0 m",
+            });
+        }
+        let filt = |c: &CosineSum| CosineSum {
+            amplitude: c
+                .amplitude
+                .iter()
+                .zip(&c.wavenumber)
+                .map(|(am, om)| am * (om * a).cos())
+                .collect(),
+            ..c.clone()
+        };
+        Ok(TrackIrregularity {
+            vertical: filt(&self.vertical),
+            alignment: filt(&self.alignment),
+            cross_level: filt(&self.cross_level),
+        })
+    }
+
     /// Sasaki's disturbance vector E = [z0, ż0, y0, φ0, φ̇0] at time t for speed V (x = V t),
     /// units [m, m/s, m, rad, rad/s]; rates analytic.
     pub fn disturbance(&self, t: f64, speed: f64) -> [f64; 5] {
