@@ -86,6 +86,58 @@ pub fn rigid_truck(p: &CreepFile, v: f64) -> CreepCoefficients {
     c
 }
 
+/// The four contacts (x_j, y_j) of a rigid truck, m from its centre: leading left, leading right,
+/// trailing left, trailing right.
+pub fn contact_points(p: &CreepFile) -> [(f64, f64); 4] {
+    let (l, d0) = (p.half_wheelbase.value, p.half_contact_distance.value);
+    [(l, d0), (l, -d0), (-l, d0), (-l, -d0)]
+}
+
+/// Kalker's linear creep forces (F_x,j, F_y,j) of each contact ([`contact_points`] order), N, for
+/// the truck's lateral displacement y, yaw ψ, their rates, the track alignment y0 and speed v
+/// (module docs); summed as F_y = Σ F_y,j, M_z = Σ (x_j F_y,j − y_j F_x,j) they are exactly the
+/// linear coefficients of [`rigid_truck`].
+pub fn contact_forces(
+    p: &CreepFile,
+    v: f64,
+    [y, psi, ydot, psidot, y0]: [f64; 5],
+) -> [(f64, f64); 4] {
+    let (lambda, r0) = (p.conicity.value, p.rolling_radius.value);
+    let (f11, f22) = (p.f11(), p.f22());
+    contact_points(p).map(|(xj, yj)| {
+        let xi_y = (ydot + xj * psidot) / v - psi;
+        let xi_x = -yj * psidot / v - yj.signum() * lambda * (y - y0) / r0;
+        (-f11 * xi_x, -f22 * xi_y)
+    })
+}
+
+/// Saturation of a contact's creep force at the adhesion limit μN: the cubic of Johnson and
+/// Vermeulen as used by Shen, Hedrick & Elkins ("A comparison of alternative creep force models
+/// for rail vehicle dynamic analysis", Vehicle System Dynamics 12(1–3):79–83, 1983):
+///
+/// ```text
+///   β = |F_lin| / (μN)
+///   |F| = μN (β − β²/3 + β³/27)   for β ≤ 3,      |F| = μN   for β > 3
+/// ```
+///
+/// applied to the resultant of the linear (Kalker) longitudinal and lateral forces, both
+/// components scaled by the same factor ε = |F|/|F_lin|, which is returned (1 at F_lin = 0; ε ≤ 1
+/// and |F| ≤ μN always; the law is C¹ at β = 3, and |F_lin| − |F| ≤ μN β²/3, a relative
+/// deviation ≤ β/3 from the linear law). A limit ≤ 0 or NaN means no adhesion (ε = 0).
+pub fn saturation_factor(f_lin: f64, limit: f64) -> f64 {
+    if limit.is_nan() || limit <= 0.0 {
+        return 0.0;
+    }
+    let beta = f_lin.abs() / limit;
+    if beta.is_nan() {
+        return 0.0;
+    }
+    if beta >= 3.0 {
+        return 1.0 / beta;
+    }
+    1.0 - beta / 3.0 + beta * beta / 27.0
+}
+
 /// Klingel's kinematic wavelength of a rigid bogie, L_b = 2π √((r0 d0/λ)(1 + (f22/f11)(l/d0)²))
 /// (Wickens 2003; with f22 = f11 the classic form). The massless truck's kinematic oscillation
 /// has angular frequency 2πV/L_b.
@@ -152,6 +204,48 @@ mod tests {
                 want_mz[i]
             );
         }
+    }
+
+    /// The per-contact forces sum to the linear coefficients of `rigid_truck`.
+    #[test]
+    fn contact_forces_sum_to_the_linear_coefficients() {
+        let p = creep();
+        let v = 25.0;
+        let c = rigid_truck(&p, v);
+        let s = [2e-3, -1e-3, 0.05, 0.02, 1.5e-3];
+        let f = contact_forces(&p, v, s);
+        let fy: f64 = f.iter().map(|c| c.1).sum();
+        let mz: f64 = contact_points(&p)
+            .iter()
+            .zip(&f)
+            .map(|(&(xj, yj), &(fx, fy))| xj * fy - yj * fx)
+            .sum();
+        let lin = |k: &[f64; 5]| (0..5).map(|i| k[i] * s[i]).sum::<f64>();
+        assert!((fy - lin(&c.fy)).abs() < 1e-9 * p.f22() * 1e-3);
+        assert!((mz - lin(&c.mz)).abs() < 1e-9 * p.f11() * 1e-3);
+    }
+
+    /// The saturated force never exceeds μN, grows monotonically with the linear force, and
+    /// deviates from it by at most β/3 relative (Shen–Hedrick–Elkins cubic).
+    #[test]
+    fn saturation_is_bounded_monotone_and_linear_for_small_forces() {
+        let lim = 1.0e4;
+        let mut prev = 0.0;
+        for i in 0..=2000 {
+            let f = i as f64 * 25.0; // 0 … 5 μN
+            let fs = f * saturation_factor(f, lim);
+            assert!(fs <= lim * (1.0 + 1e-12), "{f}: {fs}");
+            assert!(fs >= prev - 1e-9, "monotone at {f}");
+            let beta = f / lim;
+            assert!(f - fs <= f * beta / 3.0 + 1e-9, "deviation at β = {beta}");
+            prev = fs;
+        }
+        assert_eq!(saturation_factor(0.0, lim), 1.0);
+        assert_eq!(saturation_factor(1.0, 0.0), 0.0);
+        assert_eq!(saturation_factor(f64::NAN, lim), 0.0);
+        // continuity at β = 3
+        let a = 3.0 * lim * saturation_factor(3.0 * lim * (1.0 - 1e-9), lim);
+        assert!((a - lim).abs() < 1e-4);
     }
 
     /// Klingel wavelengths quoted in railway.md §2 for the Manchester geometry (λ = 0.05: L_b
