@@ -30,6 +30,14 @@ pub struct Args {
     /// with their delays (to see what the PWM hardware changes).
     #[arg(long)]
     pub mean_flow: bool,
+    /// Saturate each wheel-rail contact's creep force at MU times its static normal load
+    /// (Shen-Hedrick-Elkins cubic); default: linear Kalker creep.
+    #[arg(long, value_name = "MU")]
+    pub adhesion: Option<f64>,
+    /// Random track: feed the truck the irregularity under its centre instead of the mean of
+    /// its two wheelsets' inputs (the wheelbase filter).
+    #[arg(long)]
+    pub no_wheelbase_filter: bool,
     /// JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -57,6 +65,31 @@ pub fn run_validate(
     points: usize,
     pwm: bool,
 ) -> anyhow::Result<Validation> {
+    run_validate_with(
+        model,
+        spec,
+        out,
+        points,
+        ValidationSettings {
+            pwm,
+            ..Default::default()
+        },
+    )
+}
+
+/// [`run_validate`] with all the settings.
+pub fn run_validate_with(
+    model: &std::path::Path,
+    spec: Option<&std::path::Path>,
+    out: &std::path::Path,
+    points: usize,
+    st: ValidationSettings,
+) -> anyhow::Result<Validation> {
+    if let Some(mu) = st.adhesion {
+        if !(mu.is_finite() && mu > 0.0) {
+            anyhow::bail!("--adhesion {mu}: the adhesion coefficient must be finite and > 0");
+        }
+    }
     let (s, _) = super::synth::synthesize_to(model, spec)?;
     if !crate::analysis::vehicle::has_track_inputs(&s.problem.ss) {
         anyhow::bail!("{}: the model has no track inputs (track.z0, track.z0.rate, track.y0, track.phi0, track.phi0.rate): validate drives the rolling-stock test plant; for the thesis's 1-DOF model use `skyhook simulate`", model.display());
@@ -64,10 +97,6 @@ pub fn run_validate(
     if points < 2 {
         anyhow::bail!("--points {points}: need at least 2 frequencies");
     }
-    let st = ValidationSettings {
-        pwm,
-        ..Default::default()
-    };
     let omegas: Vec<f64> = (0..points)
         .map(|i| 30f64.powf(i as f64 / (points - 1) as f64))
         .collect();
@@ -200,19 +229,55 @@ pub fn summary(v: &Validation) -> String {
         "random track ({}) at {:.1} m/s, {:.0} s:\n",
         r.track, r.speed, r.duration
     );
-    o += "                           rms acc z   rms acc y  rms roll acc  Sperling z  Sperling y  Wb rms    Wd rms    stroke rms  stroke peak\n";
-    for (name, f) in [
-        ("nonlinear passive", &r.nonlinear_passive),
-        ("nonlinear controlled", &r.nonlinear_controlled),
-        ("linear passive", &r.linear_passive),
-        ("linear controlled", &r.linear_controlled),
-    ] {
+    if let Some(mu) = r.adhesion {
+        o += &format!("  creep saturated at the adhesion limit, mu = {mu}\n");
+    }
+    o += "                                 rms acc z   rms acc y  rms roll acc  Sperling z  Sperling y  Wb rms    Wd rms    stroke rms  stroke peak\n";
+    let main = format!("nonlinear LQR, {}", r.hardware);
+    let mut rows = vec![
+        ("nonlinear passive".to_string(), &r.nonlinear_passive),
+        (main, &r.nonlinear_controlled),
+    ];
+    if let Some(m) = &r.nonlinear_controlled_mean_flow {
+        rows.push(("nonlinear LQR, mean flow".into(), m));
+    }
+    rows.push(("linear passive".into(), &r.linear_passive));
+    rows.push(("linear LQR".into(), &r.linear_controlled));
+    for (name, f) in rows {
         o += &format!(
-            "  {name:<22} {:>9.4}   {:>9.4}   {:>9.4}    {:>8.3}    {:>8.3}   {:>7.4}   {:>7.4}   {:>8.2} mm  {:>7.2} mm\n",
+            "  {name:<30} {:>9.4}   {:>9.4}   {:>9.4}    {:>8.3}    {:>8.3}   {:>7.4}   {:>7.4}   {:>8.2} mm  {:>7.2} mm\n",
             f.rms_acc[0], f.rms_acc[1], f.rms_acc[2], f.sperling[0], f.sperling[1], f.weighted_rms[0], f.weighted_rms[1], f.stroke_rms_peak[0] * 1e3, f.stroke_rms_peak[1] * 1e3
         );
     }
     o += "  (accelerations in m/s^2 and rad/s^2; Sperling Wz and EN 12299 weightings from metrics::ride)\n";
+    for c in &r.consumption {
+        if c.air_mass_flow_kg_s > 0.0 {
+            o += &format!(
+                "  air, {}: {:.2} g/s = {:.1} scfm (101.325 kPa, 20 C) = {:.0} NL/min (0 C) per truck; compressor {:.2} kW isothermal .. {:.2} kW isentropic per truck = {:.1} .. {:.1} hp/car\n",
+                c.hardware,
+                c.air_mass_flow_kg_s * 1e3,
+                c.free_air_scfm,
+                c.free_air_normal_l_min,
+                c.compressor_power_w[0] * 1e-3,
+                c.compressor_power_w[1] * 1e-3,
+                c.compressor_power_hp_per_car[0],
+                c.compressor_power_hp_per_car[1]
+            );
+        }
+        if c.hydraulic_supply_power_w > 0.0 {
+            o += &format!(
+                "  hydraulic, {}: supply power (p_s - p_atm)|Q| {:.2} kW per truck\n",
+                c.hardware,
+                c.hydraulic_supply_power_w * 1e-3
+            );
+        }
+        o += &format!(
+            "  actuators, {}: mechanical power {:.3} kW net, {:.3} kW |f v| per truck\n",
+            c.hardware,
+            c.actuator_power_w[0] * 1e-3,
+            c.actuator_power_w[1] * 1e-3
+        );
+    }
     o
 }
 
@@ -224,12 +289,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .join(&vehicle.desc.name)
             .join("validate")
     });
-    let v = run_validate(
+    let v = run_validate_with(
         &args.model,
         args.spec.as_deref(),
         &out,
         args.points,
-        !args.mean_flow,
+        ValidationSettings {
+            pwm: !args.mean_flow,
+            adhesion: args.adhesion,
+            wheelbase_filter: !args.no_wheelbase_filter,
+            ..Default::default()
+        },
     )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&v)?);

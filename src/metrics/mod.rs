@@ -129,6 +129,16 @@ pub fn scfm(m_dot: f64) -> f64 {
     m_dot / standard_density() / units::FT3 * 60.0
 }
 
+/// Normal conditions of the normal-litre figures: DIN 1343, 0 °C and 101.325 kPa, dry air.
+pub const NORMAL_TEMPERATURE: f64 = 273.15;
+
+/// Volume flow in normal litres per minute (DIN 1343: 0 °C, 101.325 kPa) of a mass flow
+/// `m_dot`, kg/s.
+pub fn normal_litres_per_minute(m_dot: f64) -> f64 {
+    let rho = P_ATM / (Gas::default().r * NORMAL_TEMPERATURE);
+    m_dot / rho * 1e3 * 60.0
+}
+
 /// Compressor power bounds, W, to deliver `m_dot` (kg/s) from inlet `p_in`, `t_in` to `p_out`:
 /// (isothermal eq 2.4.13, isentropic eq 2.4.14). Specific work times mass flow.
 pub fn compressor_power(gas: &Gas, m_dot: f64, p_in: f64, t_in: f64, p_out: f64) -> (f64, f64) {

@@ -8,9 +8,14 @@
 //! (V, Q_valve) per hydraulic actuator. The controller sees the linear model's state
 //! ([`RailcarPlant::linear_state`]: the interleaved q, q̇ and the actuator force or volume).
 //!
-//! The pneumatic valve sets are modelled by their mean flow over a PWM period (duty × full-open
-//! flow, [`crate::physics::pneumatic`]); the PWM sequence and valve delays are the next
-//! refinement (issue 6).
+//! The pneumatic valve sets are either modelled by their mean flow over a PWM period (duty ×
+//! full-open flow, [`crate::physics::pneumatic`]) or driven valve by valve ([`ValveBank`],
+//! [`run_pwm`]: Sasaki's PWM sets with their delays, integrated event-exactly).
+//!
+//! Creep is Kalker's linear law (the linear model's K, C and disturbance terms) by default; with
+//! [`RailcarPlant::with_adhesion_limit`] each contact's force is saturated at μN
+//! ([`crate::physics::creep::saturation_factor`], Shen–Hedrick–Elkins). The normal load N is the
+//! static wheel load from the model's masses (module docs of that method).
 use crate::linear::{PneumaticInputs, StateSpace};
 use crate::model::vehicle::ActuatorKind;
 use crate::model::Vehicle;
@@ -27,7 +32,19 @@ enum Hardware {
         phys: HydraulicActuator,
         omega_b: f64,
         q_max: f64,
+        /// Supply pressure, Pa (abs).
+        p_supply: f64,
     },
+}
+
+/// One rigid truck's wheel–rail contact, for the saturating creep option.
+#[derive(Debug, Clone)]
+struct CreepContact {
+    file: crate::model::vehicle::CreepFile,
+    /// Coordinates of the truck's lateral displacement and yaw, disturbance index of y0.
+    iy: usize,
+    ipsi: usize,
+    iy0: usize,
 }
 
 #[derive(Debug, Clone)]
@@ -56,6 +73,12 @@ pub struct RailcarPlant {
     combined: bool,
     n: usize,
     ideal_valves: bool,
+    speed: f64,
+    creep: Vec<CreepContact>,
+    /// Static normal load per wheel, N.
+    wheel_load: f64,
+    /// Adhesion coefficient μ when the creep forces saturate (None: linear Kalker).
+    adhesion: Option<f64>,
 }
 
 impl RailcarPlant {
@@ -91,6 +114,7 @@ impl RailcarPlant {
                             phys: HydraulicActuator::from_file(h),
                             omega_b: 2.0 * std::f64::consts::PI * h.valve_bandwidth.value,
                             q_max: h.flow_limit.value,
+                            p_supply: h.supply_pressure.value,
                         },
                         2,
                         1,
@@ -107,6 +131,49 @@ impl RailcarPlant {
             state += ns;
             input += ni;
         }
+        let coord = |name: String| so.coords.iter().position(|c| c.name == name);
+        let creep = vehicle
+            .desc
+            .creep
+            .iter()
+            .filter_map(|cr| {
+                let y0 = vehicle
+                    .desc
+                    .prescribed
+                    .iter()
+                    .find(|p| p.name == cr.track)?
+                    .coordinates
+                    .iter()
+                    .find(|c| c.dof == crate::model::vehicle::Dof::Y)?;
+                Some(CreepContact {
+                    file: cr.clone(),
+                    iy: coord(format!("{}.y", cr.body))?,
+                    ipsi: coord(format!("{}.yaw", cr.body))?,
+                    iy0: ss
+                        .disturbances
+                        .iter()
+                        .position(|d| d.name == y0.displacement.name)?,
+                })
+            })
+            .collect::<Vec<_>>();
+        // static wheel load: every body's largest translational inertia (the truck's lateral
+        // mass includes its wheelsets) carried by the four wheels of each rigid truck
+        let mass: f64 = vehicle
+            .desc
+            .bodies
+            .iter()
+            .map(|b| {
+                b.dofs
+                    .iter()
+                    .filter(|d| {
+                        use crate::model::vehicle::Dof;
+                        matches!(d.dof, Dof::X | Dof::Y | Dof::Z)
+                    })
+                    .map(|d| d.inertia.value)
+                    .fold(0.0, f64::max)
+            })
+            .sum();
+        let wheel_load = crate::physics::gas::G0 * mass / (4.0 * creep.len().max(1) as f64);
         RailcarPlant {
             nq,
             nw: ss.disturbances.len(),
@@ -127,6 +194,76 @@ impl RailcarPlant {
             combined: inputs == PneumaticInputs::Combined,
             n: state,
             ideal_valves: false,
+            speed: ss.speed.unwrap_or(1.0),
+            creep,
+            wheel_load,
+            adhesion: None,
+        }
+    }
+
+    /// Saturate each wheel–rail contact's creep force at the adhesion limit μN (Shen–Hedrick–Elkins
+    /// cubic on the resultant of Kalker's linear forces, [`crate::physics::creep::saturation_factor`]).
+    ///
+    /// Assumptions (documented): N is the *static* wheel load, g × (the sum over the bodies of
+    /// each body's largest translational inertia, so the rigid truck's lateral mass counts its
+    /// wheelsets) / (4 wheels per creep truck) — 54.5 kN for the Sasaki models, the Manchester
+    /// benchmark's wheel load (railway.md §1.4); the dynamic load transfer of the vertical and roll
+    /// motion is neglected; spin creep is neglected as in the linear law. Without saturation (the
+    /// default) the plant is exactly the linear Kalker model. Errors: μ not finite and > 0.
+    pub fn with_adhesion_limit(mut self, mu: f64) -> Result<Self, String> {
+        if !(mu.is_finite() && mu > 0.0) {
+            return Err(format!(
+                "adhesion coefficient {mu} is invalid (must be finite and > 0)"
+            ));
+        }
+        self.adhesion = Some(mu);
+        Ok(self)
+    }
+
+    /// Static normal load per wheel used by the adhesion limit, N.
+    pub fn wheel_load(&self) -> f64 {
+        self.wheel_load
+    }
+
+    /// Per creep truck, the four contacts' creep forces (F_x, F_y) in N as the plant applies them
+    /// (saturated when the adhesion limit is on).
+    pub fn creep_forces(&self, x: &[f64], w: &[f64]) -> Vec<[(f64, f64); 4]> {
+        self.creep
+            .iter()
+            .map(|c| {
+                let nq = self.nq;
+                let s = [x[c.iy], x[c.ipsi], x[nq + c.iy], x[nq + c.ipsi], w[c.iy0]];
+                let f = crate::physics::creep::contact_forces(&c.file, self.speed, s);
+                match self.adhesion {
+                    None => f,
+                    Some(mu) => f.map(|(fx, fy)| {
+                        let e = crate::physics::creep::saturation_factor(
+                            fx.hypot(fy),
+                            mu * self.wheel_load,
+                        );
+                        (e * fx, e * fy)
+                    }),
+                }
+            })
+            .collect()
+    }
+
+    /// Generalised-force correction of the saturated creep over the linear one (added to the
+    /// linear K, C and disturbance terms, which hold the unsaturated law).
+    fn creep_saturation(&self, x: &[f64], w: &[f64], f: &mut [f64]) {
+        let Some(mu) = self.adhesion else { return };
+        let nq = self.nq;
+        for c in &self.creep {
+            let s = [x[c.iy], x[c.ipsi], x[nq + c.iy], x[nq + c.ipsi], w[c.iy0]];
+            let forces = crate::physics::creep::contact_forces(&c.file, self.speed, s);
+            let pts = crate::physics::creep::contact_points(&c.file);
+            for (&(fx, fy), &(xj, yj)) in forces.iter().zip(&pts) {
+                let e =
+                    crate::physics::creep::saturation_factor(fx.hypot(fy), mu * self.wheel_load);
+                let (dx, dy) = ((e - 1.0) * fx, (e - 1.0) * fy);
+                f[c.iy] += dy;
+                f[c.ipsi] += xj * dy - yj * dx;
+            }
         }
     }
 
@@ -241,6 +378,7 @@ impl RailcarPlant {
                 }
             }
         }
+        self.creep_saturation(x, w, &mut f);
         let forces = self.actuator_forces(x, u, w);
         let mut pn_index = 0;
         for (a, fa) in self.acts.iter().zip(&forces) {
@@ -301,6 +439,79 @@ impl RailcarPlant {
             dx[i] = x[nq + i];
             dx[nq + i] = f[i] * self.minv[i];
         }
+    }
+
+    /// Air held in the pneumatic chambers at state x, Σ P V/(R T(P)), kg (0 without pneumatic
+    /// actuators). With isothermal chambers (n = 1) its rate is exactly the net inflow, so it
+    /// checks the flow integrals of a run (mass balance).
+    pub fn air_mass(&self, x: &[f64], w: &[f64]) -> f64 {
+        self.acts
+            .iter()
+            .map(|a| match &a.hw {
+                Hardware::Pneumatic(p) => {
+                    let (s, _) = self.stroke(&a.jq, &a.jp, x, w);
+                    let (p1, p2) = (x[a.state], x[a.state + 1]);
+                    let (v1, v2) = (p.v01 + p.s1 * s, p.v02 - p.s2 * s);
+                    p1 * v1 / (p.gas.r * p.temperature(p1))
+                        + p2 * v2 / (p.gas.r * p.temperature(p2))
+                }
+                _ => 0.0,
+            })
+            .sum()
+    }
+
+    /// Instantaneous flow and power figures of the actuators at (x, u, w), summed over the
+    /// actuators, with the pneumatic valve sets' open-area fractions `areas` (as in
+    /// [`RailcarPlant::rhs_with_valves`]) or, without them, the mean-flow valve model.
+    pub fn flows(&self, x: &[f64], u: &[f64], areas: Option<&[[f64; 4]]>, w: &[f64]) -> Flows {
+        let forces = self.actuator_forces(x, u, w);
+        let mut fl = Flows::default();
+        let mut pn_index = 0;
+        for (a, fa) in self.acts.iter().zip(&forces) {
+            let (_, v) = self.stroke(&a.jq, &a.jp, x, w);
+            fl.mechanical += fa * v;
+            fl.mechanical_abs += (fa * v).abs();
+            match &a.hw {
+                Hardware::Force => {}
+                Hardware::Pneumatic(p) => {
+                    let (p1, p2) = (x[a.state], x[a.state + 1]);
+                    // (charge, exhaust) duties of the head and rod sets
+                    let [c1, d1, c2, d2] = match areas {
+                        Some(ar) => {
+                            let f = ar.get(pn_index).copied().unwrap_or([0.0; 4]);
+                            pn_index += 1;
+                            f
+                        }
+                        None => {
+                            let (n1, n2) = if self.combined {
+                                (u[a.input], -u[a.input])
+                            } else {
+                                (u[a.input], u[a.input + 1])
+                            };
+                            let duties = |nu: f64, pr: f64| {
+                                let (lo, hi) = p.equivalent_duty_range(pr);
+                                p.valve_duties(nu.clamp(lo, hi), pr)
+                            };
+                            let ((c1, d1), (c2, d2)) = (duties(n1, p1), duties(n2, p2));
+                            [c1, d1, c2, d2]
+                        }
+                    };
+                    fl.supply_mass += c1 * p.charge_flow(p1) + c2 * p.charge_flow(p2);
+                    fl.exhaust_mass += d1 * p.discharge_flow(p1) + d2 * p.discharge_flow(p2);
+                }
+                Hardware::Hydraulic {
+                    q_max, p_supply, ..
+                } => {
+                    let q = if self.ideal_valves {
+                        u[a.input]
+                    } else {
+                        x[a.state + 1].clamp(-q_max, *q_max)
+                    };
+                    fl.hydraulic_supply += (p_supply - crate::physics::gas::P_ATM) * q.abs();
+                }
+            }
+        }
+        fl
     }
 
     /// The linear model's state (interleaved q, q̇, then each actuator's force or volume).
@@ -375,6 +586,43 @@ pub enum Controller {
         period: f64,
     },
 }
+
+/// Flow and power figures of the actuators (instantaneous values from [`RailcarPlant::flows`], or
+/// their time integrals from a run: kg and J).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Flows {
+    /// Air mass flow from the supply into the chambers through the charge valves, kg/s.
+    pub supply_mass: f64,
+    /// Air mass flow out of the chambers to the exhaust through the exhaust valves, kg/s.
+    pub exhaust_mass: f64,
+    /// Hydraulic power drawn from the constant-pressure supply by the flow valves,
+    /// (p_s − p_atm)·|Q| (return line at atmospheric pressure), W.
+    pub hydraulic_supply: f64,
+    /// Net mechanical power of the actuators on the bodies, Σ f·ẋ (ẋ the extension rate), W.
+    pub mechanical: f64,
+    /// Σ |f·ẋ|, W.
+    pub mechanical_abs: f64,
+}
+
+impl Flows {
+    fn add_scaled(&mut self, o: &Flows, k: f64) {
+        self.supply_mass += k * o.supply_mass;
+        self.exhaust_mass += k * o.exhaust_mass;
+        self.hydraulic_supply += k * o.hydraulic_supply;
+        self.mechanical += k * o.mechanical;
+        self.mechanical_abs += k * o.mechanical_abs;
+    }
+
+    /// Each figure divided by `t` (integrals over a run → means).
+    pub fn per(&self, t: f64) -> Flows {
+        let mut m = Flows::default();
+        m.add_scaled(self, 1.0 / t);
+        m
+    }
+}
+
+/// RK4 weights of the four stages (for quadratures carried along a step).
+const RK4_WEIGHTS: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
 
 fn gain_times(k: &Mat<f64>, z: &[f64], u: &mut [f64]) {
     for (i, ui) in u.iter_mut().enumerate() {
@@ -554,6 +802,9 @@ pub fn amplitude_at(t: &[f64], x: &[f64], omega: f64, t0: f64) -> f64 {
 
 /// Run the plant under `ctl` for `t_end` s with the disturbance vector given on the RK4 half-step
 /// grid (`w_grid[k]` is w at t = k·h/2, h = `dt`); `record(t, x, ẋ)` is called after every step.
+/// Returns the time integrals of the actuators' [`Flows`] over the steps from `flows_from` on
+/// (RK4 quadrature along the steps; pneumatic valves by their mean flow).
+#[allow(clippy::too_many_arguments)]
 pub fn run_with_disturbance(
     plant: &RailcarPlant,
     ctl: &Controller,
@@ -561,8 +812,10 @@ pub fn run_with_disturbance(
     w_grid: &[[f64; 5]],
     t_end: f64,
     dt: f64,
+    flows_from: f64,
     mut record: impl FnMut(f64, &[f64], &[f64]),
-) {
+) -> Flows {
+    let mut total = Flows::default();
     let mut x = plant.initial_state();
     let n = x.len();
     let mut u = vec![0.0; nu];
@@ -584,17 +837,27 @@ pub fn run_with_disturbance(
                 gain_times(kd, &plant.linear_state(&x, w0), &mut u);
             }
         }
-        let mut eval = |xv: &[f64], w: &[f64; 5], dxv: &mut [f64]| {
+        let eval = |xv: &[f64], w: &[f64; 5], dxv: &mut [f64], u: &mut [f64]| {
             if let Controller::Continuous(k) = ctl {
-                gain_times(k, &plant.linear_state(xv, w), &mut u);
+                gain_times(k, &plant.linear_state(xv, w), u);
             }
-            plant.rhs(xv, &u, w, dxv);
+            plant.rhs(xv, u, w, dxv);
         };
         let ws = [w0, w1, w1, w2];
-        rk.step(&mut x, t, h, |stage, _, xv, dxv| eval(xv, ws[stage], dxv));
-        eval(&x, w2, &mut dx_rec);
+        let quad = t >= flows_from;
+        rk.step(&mut x, t, h, |stage, _, xv, dxv| {
+            eval(xv, ws[stage], dxv, &mut u);
+            if quad {
+                total.add_scaled(
+                    &plant.flows(xv, &u, None, ws[stage]),
+                    RK4_WEIGHTS[stage] * h,
+                );
+            }
+        });
+        eval(&x, w2, &mut dx_rec, &mut u);
         record(t + h, &x, &dx_rec);
     }
+    total
 }
 
 /// The PWM valve sets of the plant's pneumatic actuators: per actuator, a charge and an exhaust
@@ -695,9 +958,111 @@ impl ValveBank {
     }
 }
 
-/// [`run_sine`] with the pneumatic actuators driven through their PWM valve sets (valve delays,
-/// the cyclic sequence and Sasaki's ≥ 1/3 rule) under the sampled gain; the integrator steps
-/// exactly to every valve switching instant, so switching does not depend on the step size.
+/// One instant of a [`run_pwm`] run, passed to its observer.
+#[derive(Debug, Clone, Copy)]
+pub struct PwmSample<'a> {
+    /// Time, s.
+    pub t: f64,
+    /// Plant state.
+    pub x: &'a [f64],
+    /// State derivative at (t, x) when the run was asked for rates.
+    pub dx: Option<&'a [f64]>,
+    /// True on the regular grid t = k·period/substeps (uniform samples); false at the extra
+    /// stops on valve switching instants.
+    pub on_grid: bool,
+}
+
+/// The plant with its pneumatic actuators driven through their PWM valve sets (valve delays,
+/// the cyclic sequence and Sasaki's ≥ 1/3 rule) under the sampled gain `kd` (zero-order hold,
+/// control instants k·`period`), for any disturbance `w(t, &mut w)`. The integrator (RK4) takes
+/// `substeps` regular steps per control period and stops exactly at every valve switching
+/// instant in between, so switching does not depend on the step size. The control is switched
+/// off (valves closed) from `cut_off` on, if given. `observe` sees t = 0 and the end of every
+/// step (with ẋ when `rates`); the return value is the time integral of the actuators'
+/// [`Flows`] over the steps from `flows_from` on (RK4 quadrature).
+#[allow(clippy::too_many_arguments)]
+pub fn run_pwm(
+    plant: &RailcarPlant,
+    vehicle: &Vehicle,
+    kd: &Mat<f64>,
+    period: f64,
+    nu: usize,
+    t_end: f64,
+    substeps: usize,
+    cut_off: Option<f64>,
+    disturbance: impl Fn(f64, &mut [f64]),
+    rates: bool,
+    flows_from: f64,
+    mut observe: impl FnMut(PwmSample),
+) -> Result<Flows, String> {
+    let mut bank = ValveBank::new(plant, vehicle)?;
+    let mut x = plant.initial_state();
+    let n = x.len();
+    let mut w = vec![0.0; 5];
+    let mut u = vec![0.0; nu];
+    let mut rk = Rk4::new(n);
+    let mut dx = vec![0.0; n];
+    let mut total = Flows::default();
+    let periods = (t_end / period).ceil() as usize;
+    let substeps = substeps.max(1);
+    let h = period / substeps as f64;
+    let mut sample = |t: f64, x: &[f64], areas: &[[f64; 4]], u: &[f64], on_grid: bool| {
+        if rates {
+            let mut ww = [0.0; 5];
+            disturbance(t, &mut ww);
+            plant.rhs_with_valves(x, u, Some(areas), &ww, &mut dx);
+        }
+        observe(PwmSample {
+            t,
+            x,
+            dx: rates.then_some(&dx[..]),
+            on_grid,
+        });
+    };
+    sample(0.0, &x, &bank.areas(0.0), &u, true);
+    for k in 0..periods {
+        let t0 = k as f64 * period;
+        let t1 = t0 + period;
+        disturbance(t0, &mut w);
+        if cut_off.is_some_and(|tc| t0 >= tc) {
+            u.iter_mut().for_each(|v| *v = 0.0);
+        } else {
+            gain_times(kd, &plant.linear_state(&x, &w), &mut u);
+        }
+        bank.command(t0, &u, &x)?;
+        let grid: Vec<f64> = (1..substeps).map(|j| t0 + j as f64 * h).collect();
+        let mut cuts = grid.clone();
+        cuts.extend(bank.events_between(t0, t1));
+        cuts.push(t1);
+        cuts.sort_by(f64::total_cmp);
+        let mut ta = t0;
+        for &tb in &cuts {
+            let dt = tb - ta;
+            if dt <= 1e-12 {
+                continue;
+            }
+            let areas = bank.areas(0.5 * (ta + tb));
+            let quad = ta >= flows_from;
+            rk.step(&mut x, ta, dt, |stage, tt, xv, dxv| {
+                disturbance(tt, &mut w);
+                plant.rhs_with_valves(xv, &u, Some(&areas), &w, dxv);
+                if quad {
+                    total.add_scaled(
+                        &plant.flows(xv, &u, Some(&areas), &w),
+                        RK4_WEIGHTS[stage] * dt,
+                    );
+                }
+            });
+            let on_grid = tb == t1 || grid.contains(&tb);
+            sample(tb, &x, &areas, &u, on_grid);
+            ta = tb;
+        }
+    }
+    Ok(total)
+}
+
+/// [`run_sine`] with the pneumatic actuators driven through their PWM valve sets ([`run_pwm`]
+/// with the test-plant sine), recording every integrator stop.
 #[allow(clippy::too_many_arguments)]
 pub fn run_sine_pwm(
     plant: &RailcarPlant,
@@ -713,52 +1078,26 @@ pub fn run_sine_pwm(
     cut_off: Option<f64>,
     coords: [Option<usize>; 3],
 ) -> Result<RailcarTrace, String> {
-    let mut bank = ValveBank::new(plant, vehicle)?;
-    let mut x = plant.initial_state();
-    let n = x.len();
-    let mut w = vec![0.0; 5];
-    let mut u = vec![0.0; nu];
-    let mut rk = Rk4::new(n);
-    let periods = (t_end / period).ceil() as usize;
     let mut tr = RailcarTrace::default();
-    let rec = |tr: &mut RailcarTrace, t: f64, x: &[f64]| {
-        tr.t.push(t);
-        let g = |i: Option<usize>| i.map_or(0.0, |i| x[i]);
-        tr.z.push(g(coords[0]));
-        tr.y.push(g(coords[1]));
-        tr.roll.push(g(coords[2]));
-    };
-    rec(&mut tr, 0.0, &x);
-    let h = period / substeps.max(1) as f64;
-    for k in 0..periods {
-        let t0 = k as f64 * period;
-        let t1 = t0 + period;
-        test_plant_sine(ch, amplitude, omega, t0, &mut w);
-        if cut_off.is_some_and(|tc| t0 >= tc) {
-            u.iter_mut().for_each(|v| *v = 0.0);
-        } else {
-            gain_times(kd, &plant.linear_state(&x, &w), &mut u);
-        }
-        bank.command(t0, &u, &x)?;
-        let mut cuts: Vec<f64> = (1..substeps).map(|j| t0 + j as f64 * h).collect();
-        cuts.extend(bank.events_between(t0, t1));
-        cuts.push(t1);
-        cuts.sort_by(f64::total_cmp);
-        let mut ta = t0;
-        for &tb in &cuts {
-            let dt = tb - ta;
-            if dt <= 1e-12 {
-                continue;
-            }
-            let areas = bank.areas(0.5 * (ta + tb));
-            let mut eval = |tt: f64, xv: &[f64], dxv: &mut [f64]| {
-                test_plant_sine(ch, amplitude, omega, tt, &mut w);
-                plant.rhs_with_valves(xv, &u, Some(&areas), &w, dxv);
-            };
-            rk.step(&mut x, ta, dt, |_, tt, xv, dxv| eval(tt, xv, dxv));
-            rec(&mut tr, tb, &x);
-            ta = tb;
-        }
-    }
+    run_pwm(
+        plant,
+        vehicle,
+        kd,
+        period,
+        nu,
+        t_end,
+        substeps,
+        cut_off,
+        |t, w| test_plant_sine(ch, amplitude, omega, t, w),
+        false,
+        f64::INFINITY,
+        |smp| {
+            tr.t.push(smp.t);
+            let g = |i: Option<usize>| i.map_or(0.0, |i| smp.x[i]);
+            tr.z.push(g(coords[0]));
+            tr.y.push(g(coords[1]));
+            tr.roll.push(g(coords[2]));
+        },
+    )?;
     Ok(tr)
 }

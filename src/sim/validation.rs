@@ -2,8 +2,8 @@
 //! of sine excitations, each run to steady state, amplitude ratios beside the linear curves of
 //! Sasaki's Figs 9–13) and the control cut-off experiment of Fig 7.
 use super::railcar::{
-    amplitude_at, run_sine, run_sine_pwm, run_with_disturbance, Channel, Controller, RailcarPlant,
-    RailcarTrace,
+    amplitude_at, run_pwm, run_sine, run_sine_pwm, run_with_disturbance, Channel, Controller,
+    Flows, RailcarPlant, RailcarTrace,
 };
 use crate::analysis::vehicle::{test_plant_responses, FIGURES};
 use crate::synth::Synthesis;
@@ -26,6 +26,14 @@ pub struct ValidationSettings {
     /// Drive pneumatic actuators through their PWM valve sets with delays (true, the hardware
     /// as built) or by the mean-flow model (false).
     pub pwm: bool,
+    /// Saturate the creep forces at μN with this adhesion coefficient μ (None: linear Kalker
+    /// creep, the default). Must be finite and > 0 (the CLI checks; an invalid value is ignored
+    /// with a warning).
+    pub adhesion: Option<f64>,
+    /// Random track: feed the rigid truck the mean of its two wheelsets' inputs (the wheelbase
+    /// filter, [`super::track::TrackIrregularity::wheelbase_filtered`], half wheelbase from the
+    /// creep file; default true) instead of the irregularity under the truck centre.
+    pub wheelbase_filter: bool,
 }
 
 impl Default for ValidationSettings {
@@ -37,6 +45,8 @@ impl Default for ValidationSettings {
             dt_fraction: 4,
             settle: 12.0,
             pwm: true,
+            adhesion: None,
+            wheelbase_filter: true,
         }
     }
 }
@@ -79,11 +89,38 @@ fn step(s: &Synthesis, st: &ValidationSettings) -> f64 {
     s.sampled.as_ref().map_or(1e-3, |d| d.period) / st.dt_fraction as f64
 }
 
+/// The nonlinear plant of a synthesis with the settings' creep option.
+fn plant_of(s: &Synthesis, st: &ValidationSettings) -> RailcarPlant {
+    let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
+    let plant = RailcarPlant::new(&s.problem.vehicle, &s.problem.ss, inputs);
+    match st.adhesion {
+        None => plant,
+        Some(mu) => match plant.clone().with_adhesion_limit(mu) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("warning: {e}; using linear creep");
+                plant
+            }
+        },
+    }
+}
+
+/// A progress bar on stderr, hidden when stderr is not a terminal.
+fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style);
+    }
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar
+}
+
 /// The virtual test-plant sweep over `omegas` (rad/s), in parallel.
 pub fn test_plant_sweep(s: &Synthesis, omegas: &[f64], st: &ValidationSettings) -> Vec<SweepPoint> {
     let ss = &s.problem.ss;
-    let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
-    let plant = RailcarPlant::new(&s.problem.vehicle, ss, inputs);
+    let plant = plant_of(s, st);
     let ctl = controller_of(s);
     let lin = test_plant_responses(ss, &s.care.k, omegas).ok();
     let chans = [
@@ -96,15 +133,10 @@ pub fn test_plant_sweep(s: &Synthesis, omegas: &[f64], st: &ValidationSettings) 
         .flat_map(|c| (0..omegas.len()).flat_map(move |k| [(c, k, false), (c, k, true)]))
         .collect();
     // progress on stderr (drawn only when stderr is a terminal)
-    let bar = indicatif::ProgressBar::new(jobs.len() as u64);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
+    let bar = progress_bar(
+        jobs.len() as u64,
         "virtual test plant {bar:30} {pos}/{len} runs, {eta} left",
-    ) {
-        bar.set_style(style);
-    }
-    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    );
     let amps: Vec<[f64; 3]> = jobs
         .par_iter()
         .map(|&(c, k, on)| {
@@ -154,9 +186,7 @@ pub fn cut_off_experiment(
     t_end: f64,
     st: &ValidationSettings,
 ) -> (super::railcar::RailcarTrace, f64, f64) {
-    let ss = &s.problem.ss;
-    let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
-    let plant = RailcarPlant::new(&s.problem.vehicle, ss, inputs);
+    let plant = plant_of(s, st);
     let w = 2.0 * std::f64::consts::PI * freq_hz;
     let tr = sine_run(
         s,
@@ -189,6 +219,62 @@ pub struct RideFigures {
     pub stroke_rms_peak: [f64; 2],
 }
 
+/// Air consumption and power of one random-track run: means over the analysed record of the
+/// time integrals that the integrator carries along ([`Flows`]), per truck (the half-carbody
+/// model) and, for the compressor, per car of two trucks as the MIT thesis quotes it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Consumption {
+    /// Which run: "PWM valve sets", "mean-flow valves" or "flow valves".
+    pub hardware: String,
+    /// Mean air mass flow from the supply into the chambers (through the charge valves), kg/s.
+    pub air_mass_flow_kg_s: f64,
+    /// The same as free air, scfm at 101.325 kPa and 20 °C (68 °F), dry
+    /// ([`crate::metrics::scfm`]).
+    pub free_air_scfm: f64,
+    /// The same as free air, normal L/min at 0 °C and 101.325 kPa (DIN 1343).
+    pub free_air_normal_l_min: f64,
+    /// Compressor power per truck to deliver that air from the atmosphere (exhaust pressure,
+    /// supply temperature) to the supply pressure: [isothermal (thesis eq 2.4.13, the lower
+    /// bound), isentropic (eq 2.4.14, the upper bound)], W.
+    pub compressor_power_w: [f64; 2],
+    /// The same per car (two trucks), hp (550 ft·lbf/s), as the thesis quotes it.
+    pub compressor_power_hp_per_car: [f64; 2],
+    /// Mean hydraulic power drawn from the supply by the flow valves, (p_s − p_atm)·|Q|, W.
+    pub hydraulic_supply_power_w: f64,
+    /// Mean mechanical power of the actuators on the bodies: [net Σ f·ẋ, Σ |f·ẋ|], W.
+    pub actuator_power_w: [f64; 2],
+}
+
+fn consumption(s: &Synthesis, hardware: &str, integral: &Flows, span: f64) -> Consumption {
+    use crate::physics::gas::{units, Gas};
+    use crate::physics::pneumatic::PneumaticActuator;
+    let m = integral.per(span);
+    let pn = s
+        .problem
+        .vehicle
+        .desc
+        .actuators
+        .iter()
+        .find_map(|a| a.pneumatic.as_ref())
+        .map(PneumaticActuator::from_file);
+    let (iso, isen) = match pn {
+        Some(p) => {
+            crate::metrics::compressor_power(&Gas::default(), m.supply_mass, p.pe, p.t0, p.ps)
+        }
+        None => (0.0, 0.0),
+    };
+    Consumption {
+        hardware: hardware.into(),
+        air_mass_flow_kg_s: m.supply_mass,
+        free_air_scfm: crate::metrics::scfm(m.supply_mass),
+        free_air_normal_l_min: crate::metrics::normal_litres_per_minute(m.supply_mass),
+        compressor_power_w: [iso, isen],
+        compressor_power_hp_per_car: [2.0 * iso / units::HP, 2.0 * isen / units::HP],
+        hydraulic_supply_power_w: m.hydraulic_supply,
+        actuator_power_w: [m.mechanical, m.mechanical_abs],
+    }
+}
+
 /// Passive against controlled on random track, nonlinear against the linear prediction.
 #[derive(Debug, Clone, Serialize)]
 pub struct RandomTrack {
@@ -198,14 +284,63 @@ pub struct RandomTrack {
     pub duration: f64,
     /// Spectrum and seed.
     pub track: String,
+    /// Half wheelbase of the wheelbase filter (mean of the two axles' inputs), m, if applied.
+    pub wheelbase_filter: Option<f64>,
+    /// Adhesion coefficient of the saturating creep, if on (else linear Kalker creep).
+    pub adhesion: Option<f64>,
+    /// Hardware of the nonlinear controlled run: "PWM valve sets", "mean-flow valves" or
+    /// "flow valves".
+    pub hardware: String,
     /// Nonlinear plant, valves closed.
     pub nonlinear_passive: RideFigures,
-    /// Nonlinear plant, sampled LQR.
+    /// Nonlinear plant, sampled LQR, with the hardware named in `hardware`.
     pub nonlinear_controlled: RideFigures,
+    /// Nonlinear plant, sampled LQR, pneumatic valves by their mean flow (only when the main
+    /// run uses the PWM valve sets).
+    pub nonlinear_controlled_mean_flow: Option<RideFigures>,
     /// Linear model, valves closed.
     pub linear_passive: RideFigures,
     /// Linear model, sampled LQR (same ZOH controller).
     pub linear_controlled: RideFigures,
+    /// Air consumption and power of the controlled nonlinear runs (main run first).
+    pub consumption: Vec<Consumption>,
+}
+
+/// Four-point Lagrange interpolation of a disturbance grid of spacing `hs` (exact at the
+/// nodes; for the track's shortest wavelength, 1 m at 33 m/s, and hs ≈ 2 ms the relative error
+/// is below (3/128)(ω hs)⁴ ≈ 1e-3 at that wavelength and far smaller where the spectrum has
+/// its power). Times beyond the grid use its end values.
+fn grid_interp(grid: &[[f64; 5]], hs: f64, t: f64, w: &mut [f64]) {
+    let n = grid.len();
+    if n == 0 {
+        w.iter_mut().for_each(|v| *v = 0.0);
+        return;
+    }
+    let sx = (t / hs).max(0.0);
+    let i0 = sx.floor();
+    let f = sx - i0;
+    let i0 = i0 as usize;
+    let at = |k: isize| grid[(k.max(0) as usize).min(n - 1)];
+    if f < 1e-9 || i0 + 1 >= n {
+        w[..5].copy_from_slice(&at(i0 as isize));
+        return;
+    }
+    if f > 1.0 - 1e-9 {
+        w[..5].copy_from_slice(&at(i0 as isize + 1));
+        return;
+    }
+    // nodes −1, 0, 1, 2 around i0
+    let l = [
+        -f * (f - 1.0) * (f - 2.0) / 6.0,
+        (f + 1.0) * (f - 1.0) * (f - 2.0) / 2.0,
+        -(f + 1.0) * f * (f - 2.0) / 2.0,
+        (f + 1.0) * f * (f - 1.0) / 6.0,
+    ];
+    let i = i0 as isize;
+    let g = [at(i - 1), at(i), at(i + 1), at(i + 2)];
+    for c in 0..5 {
+        w[c] = (0..4).map(|k| l[k] * g[k][c]).sum();
+    }
 }
 
 fn figures(acc: &[Vec<f64>; 3], strokes: &[Vec<f64>], fs: f64) -> RideFigures {
@@ -238,7 +373,12 @@ fn figures(acc: &[Vec<f64>; 3], strokes: &[Vec<f64>], fs: f64) -> RideFigures {
 }
 
 /// A `duration`-second random-track run (ERRI B176 low irregularity, seeded) at the spec's speed,
-/// after `settle` s, passive and controlled, on the nonlinear plant and on the linear model.
+/// after `settle` s, passive and controlled, on the nonlinear plant and on the linear model. The
+/// pneumatic controlled run uses the PWM valve sets (with `st.pwm` and a sampled gain), and the
+/// mean-flow valve model beside it; air consumption and power are integrated over the record.
+/// With `st.wheelbase_filter` the truck's input is the mean of its two wheelsets' (half
+/// wheelbase from the model's creep file). Progress (simulated seconds) is drawn on stderr
+/// when it is a terminal.
 pub fn random_track(
     s: &Synthesis,
     seed: u64,
@@ -255,36 +395,123 @@ pub fn random_track(
         seed,
         ..Default::default()
     };
-    let track = TrackIrregularity::new(&spectrum, &params).map_err(|e| e.to_string())?;
+    let mut track = TrackIrregularity::new(&spectrum, &params).map_err(|e| e.to_string())?;
+    let half_wheelbase = if st.wheelbase_filter {
+        s.problem
+            .vehicle
+            .desc
+            .creep
+            .first()
+            .map(|c| c.half_wheelbase.value)
+    } else {
+        None
+    };
+    if let Some(a) = half_wheelbase {
+        track = track.wheelbase_filtered(a).map_err(|e| e.to_string())?;
+    }
     let dt = step(s, st);
     let t_end = settle + duration;
-    let n_grid = 2 * (t_end / dt).round() as usize + 1;
+    let ctl = controller_of(s);
+    let pwm = match (&ctl, st.pwm) {
+        (Controller::Sampled { kd, period }, true)
+            if s.problem
+                .vehicle
+                .desc
+                .actuators
+                .iter()
+                .any(|x| x.pneumatic.is_some()) =>
+        {
+            Some((kd.clone(), *period))
+        }
+        _ => None,
+    };
+    // the grid covers the PWM run's whole control periods too
+    let t_grid = pwm
+        .as_ref()
+        .map_or(t_end, |(_, p)| ((t_end / p).ceil() + 1.0) * p)
+        .max(t_end);
+    let n_grid = 2 * (t_grid / dt).ceil() as usize + 3;
     let w_grid: Vec<[f64; 5]> = (0..n_grid)
         .into_par_iter()
         .map(|k| track.disturbance(k as f64 * dt / 2.0, speed))
         .collect();
-    let inputs = crate::synth::assembly_options(&s.problem.spec).pneumatic_inputs;
-    let plant = RailcarPlant::new(&s.problem.vehicle, ss, inputs);
+    let plant = plant_of(s, st);
     let nu = ss.b.ncols();
     let c = coords(s);
     let so = &ss.second_order;
     let nq = so.coords.len();
     let fs = 1.0 / dt;
+    let runs_nl = 2 + usize::from(pwm.is_some());
+    let bar = progress_bar(
+        ((runs_nl + 2) as f64 * t_end).ceil() as u64,
+        "random track {bar:30} {pos}/{len} simulated s, {eta} left",
+    );
+    let tick = |t: f64, last: &mut u64| {
+        let now = t.floor() as u64;
+        if now > *last {
+            bar.inc(now - *last);
+            *last = now;
+        }
+    };
     let nonlinear = |ctl: &Controller| {
         let mut acc: [Vec<f64>; 3] = Default::default();
         let mut strokes: Vec<Vec<f64>> = vec![Vec::new(); so.actuators.len()];
-        run_with_disturbance(&plant, ctl, nu, &w_grid, t_end, dt, |t, x, dx| {
-            if t <= settle {
-                return;
-            }
-            for (k, ci) in c.iter().enumerate() {
-                acc[k].push(ci.map_or(0.0, |i| dx[nq + i]));
-            }
-            for (a, sv) in so.actuators.iter().zip(strokes.iter_mut()) {
-                sv.push((0..nq).map(|i| a.jq[i] * x[i]).sum());
-            }
-        });
-        figures(&acc, &strokes, fs)
+        let mut last = 0;
+        let total = run_with_disturbance(
+            &plant,
+            ctl,
+            nu,
+            &w_grid,
+            t_end,
+            dt,
+            settle,
+            |t, x, dx: &[f64]| {
+                tick(t, &mut last);
+                if t <= settle {
+                    return;
+                }
+                for (k, ci) in c.iter().enumerate() {
+                    acc[k].push(ci.map_or(0.0, |i| dx[nq + i]));
+                }
+                for (a, sv) in so.actuators.iter().zip(strokes.iter_mut()) {
+                    sv.push((0..nq).map(|i| a.jq[i] * x[i]).sum());
+                }
+            },
+        );
+        (figures(&acc, &strokes, fs), total)
+    };
+    let nonlinear_pwm = |kd: &faer::Mat<f64>, period: f64| {
+        let mut acc: [Vec<f64>; 3] = Default::default();
+        let mut strokes: Vec<Vec<f64>> = vec![Vec::new(); so.actuators.len()];
+        let mut last = 0;
+        let total = run_pwm(
+            &plant,
+            &s.problem.vehicle,
+            kd,
+            period,
+            nu,
+            t_end,
+            st.dt_fraction,
+            None,
+            |t, w| grid_interp(&w_grid, dt / 2.0, t, w),
+            true,
+            settle,
+            |smp| {
+                tick(smp.t, &mut last);
+                if !smp.on_grid || smp.t <= settle + 1e-9 || smp.t > t_end + 1e-9 {
+                    return;
+                }
+                if let Some(dx) = smp.dx {
+                    for (k, ci) in c.iter().enumerate() {
+                        acc[k].push(ci.map_or(0.0, |i| dx[nq + i]));
+                    }
+                }
+                for (a, sv) in so.actuators.iter().zip(strokes.iter_mut()) {
+                    sv.push((0..nq).map(|i| a.jq[i] * smp.x[i]).sum());
+                }
+            },
+        )?;
+        Ok::<_, String>((figures(&acc, &strokes, fs), total))
     };
     let linear = |kd: Option<&faer::Mat<f64>>| {
         // x' = A x + B u + D w, u held over the control period
@@ -322,7 +549,9 @@ pub fn random_track(
             .iter()
             .map(|n| ss.output(n))
             .collect();
+        let mut last = 0;
         for step in 0..steps {
+            tick(step as f64 * dt, &mut last);
             if let Some(kd) = kd {
                 if step % every == 0 {
                     for i in 0..nu {
@@ -367,31 +596,76 @@ pub fn random_track(
         }
         figures(&acc, &strokes, fs)
     };
-    let ctl = controller_of(s);
     let kd = match &ctl {
         Controller::Sampled { kd, .. } => kd.clone(),
         Controller::Continuous(k) => k.clone(),
         Controller::Passive => s.care.k.clone(),
     };
-    let runs: Vec<RideFigures> = (0..4usize)
+    type Run = Result<(RideFigures, Flows), String>;
+    let runs: Vec<Run> = (0..4 + usize::from(pwm.is_some()))
         .into_par_iter()
         .map(|i| match i {
-            0 => nonlinear(&Controller::Passive),
-            1 => nonlinear(&ctl),
-            2 => linear(None),
-            _ => linear(Some(&kd)),
+            0 => Ok(nonlinear(&Controller::Passive)),
+            1 => Ok(nonlinear(&ctl)),
+            2 => Ok((linear(None), Flows::default())),
+            3 => Ok((linear(Some(&kd)), Flows::default())),
+            _ => match &pwm {
+                Some((kd, period)) => nonlinear_pwm(kd, *period),
+                None => Err("no PWM run".into()),
+            },
         })
         .collect();
+    bar.finish_and_clear();
+    let mut runs = runs.into_iter().collect::<Result<Vec<_>, String>>()?;
+    let pwm_run = if pwm.is_some() { runs.pop() } else { None };
+    let (mean_flow_fig, mean_flow_total) = runs[1].clone();
+    let pneumatic = s
+        .problem
+        .vehicle
+        .desc
+        .actuators
+        .iter()
+        .any(|x| x.pneumatic.is_some());
+    let main_name = match (&pwm_run, pneumatic) {
+        (Some(_), _) => "PWM valve sets",
+        (None, true) => "mean-flow valves",
+        (None, false) => "flow valves",
+    };
+    let mut cons = Vec::new();
+    let (controlled, controlled_mean_flow) = match &pwm_run {
+        Some((fig, total)) => {
+            cons.push(consumption(s, main_name, total, duration));
+            cons.push(consumption(
+                s,
+                "mean-flow valves",
+                &mean_flow_total,
+                duration,
+            ));
+            (fig.clone(), Some(mean_flow_fig))
+        }
+        None => {
+            cons.push(consumption(s, main_name, &mean_flow_total, duration));
+            (mean_flow_fig, None)
+        }
+    };
+    let filter = half_wheelbase.map_or(String::from("truck-centre input"), |a| {
+        format!("wheelbase filter a = {a} m")
+    });
     Ok(RandomTrack {
         speed,
         duration,
         track: format!(
-            "ERRI B176 low irregularity, wavelengths 1-120 m, 600 cosines per channel, seed {seed}"
+            "ERRI B176 low irregularity, wavelengths 1-120 m, 600 cosines per channel, seed {seed}, {filter}"
         ),
-        nonlinear_passive: runs[0].clone(),
-        nonlinear_controlled: runs[1].clone(),
-        linear_passive: runs[2].clone(),
-        linear_controlled: runs[3].clone(),
+        wheelbase_filter: half_wheelbase,
+        adhesion: st.adhesion,
+        hardware: main_name.into(),
+        nonlinear_passive: runs[0].0.clone(),
+        nonlinear_controlled: controlled,
+        nonlinear_controlled_mean_flow: controlled_mean_flow,
+        linear_passive: runs[2].0.clone(),
+        linear_controlled: runs[3].0.clone(),
+        consumption: cons,
     })
 }
 
@@ -450,4 +724,31 @@ fn sine_run(
         cut,
         coords(s),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grid_interp;
+
+    /// Four-point Lagrange interpolation is exact at the nodes and for cubic polynomials.
+    #[test]
+    fn grid_interpolation_is_exact_for_cubics_and_at_nodes() {
+        let hs = 0.002;
+        let f = |t: f64| [t, t * t, t * t * t - 2.0 * t, 1.0, -3.0 * t * t * t];
+        let grid: Vec<[f64; 5]> = (0..100).map(|k| f(k as f64 * hs)).collect();
+        let mut w = [0.0; 5];
+        for i in 0..300 {
+            let t = 0.0021 + i as f64 * 6.3e-4; // inside [hs, 97 hs]
+            grid_interp(&grid, hs, t, &mut w);
+            for (a, b) in w.iter().zip(f(t)) {
+                assert!((a - b).abs() < 1e-13, "t {t}: {a} vs {b}");
+            }
+        }
+        for k in [0usize, 1, 50, 99] {
+            grid_interp(&grid, hs, k as f64 * hs, &mut w);
+            assert_eq!(w, grid[k]);
+        }
+        grid_interp(&grid, hs, 1.0, &mut w);
+        assert_eq!(w, grid[99], "beyond the grid: its end value");
+    }
 }
