@@ -214,3 +214,28 @@ fn saturated_creep_forces_are_bounded_by_mu_n() {
     assert!(plant(&s).with_adhesion_limit(0.0).is_err());
     assert!(plant(&s).with_adhesion_limit(f64::NAN).is_err());
 }
+
+/// Bad input to `skyhook validate --adhesion` is a clear error with exit 2, before any run.
+#[test]
+fn validate_rejects_a_bad_adhesion_coefficient() {
+    for mu in ["-0.3", "0", "NaN"] {
+        let dir = tempfile::tempdir().unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_skyhook"))
+            .args(["validate", "models/sasaki-pneumatic.json"])
+            .arg(format!("--adhesion={mu}"))
+            .arg("--out")
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{mu}: {err}");
+        assert!(
+            err.contains("--adhesion") && err.contains("finite and > 0"),
+            "{err}"
+        );
+        assert!(
+            std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+            "no output written"
+        );
+    }
+}

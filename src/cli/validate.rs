@@ -1,6 +1,7 @@
-//! `skyhook validate MODEL [--spec SPEC] [--out DIR] [--points N] [--json]` — the gains on the
-//! nonlinear 7-DOF plant: a virtual rolling-stock test plant (Sasaki Figs 9–13) and the control
-//! cut-off experiment (Fig 7).
+//! `skyhook validate MODEL [--spec SPEC] [--out DIR] [--points N] [--mean-flow] [--adhesion MU]
+//! [--no-wheelbase-filter] [--json]` — the gains on the nonlinear 7-DOF plant: a virtual
+//! rolling-stock test plant (Sasaki Figs 9–13), the control cut-off experiment (Fig 7) and a
+//! random-track run with ride indices, air consumption and power.
 use crate::report::plot::{Figure, Panel, Series, XScale, YScale};
 use crate::sim::validation::{
     cut_off_experiment, test_plant_sweep, SweepPoint, ValidationSettings,
@@ -12,7 +13,7 @@ use std::process::ExitCode;
 /// Arguments of `skyhook validate`.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "Example:\n  skyhook validate models/sasaki-pneumatic.json\n\nEach excitation frequency is run to steady state on the nonlinear plant (mean-flow valve sets or\nflow valves with lag and limit, orifice flow, chamber air or Boyle accumulators, bump stops)\nunder the sampled gain Kd with zero-order hold; the measured amplitude ratios are plotted over\nthe linear passive and controlled curves. The cut-off run switches the controller off mid-run."
+    after_help = "Example:\n  skyhook validate models/sasaki-pneumatic.json\n\nEach excitation frequency is run to steady state on the nonlinear plant (PWM valve sets with\ndelays, or their mean flow with --mean-flow, or flow valves with lag and limit; orifice flow,\nchamber air or Boyle accumulators, bump stops) under the sampled gain Kd with zero-order hold;\nthe measured amplitude ratios are plotted over the linear passive and controlled curves. The\ncut-off run switches the controller off mid-run. The 60 s random-track run (ERRI B176 low,\nwheelbase-filtered) compares passive and controlled, PWM and mean flow, nonlinear and linear,\nand reports the air consumption (scfm, NL/min, compressor power) or the hydraulic power."
 )]
 pub struct Args {
     /// Vehicle model file.
