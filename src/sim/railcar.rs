@@ -1053,7 +1053,9 @@ pub fn run_pwm(
                     );
                 }
             });
-            let on_grid = tb == t1 || grid.contains(&tb);
+            // a stop within 1e-12 s of a grid time stands for it (the later of two such stops
+            // is skipped above), so the uniform record neither loses nor doubles a sample
+            let on_grid = (tb - t1).abs() <= 1e-12 || grid.iter().any(|g| (g - tb).abs() <= 1e-12);
             sample(tb, &x, &areas, &u, on_grid);
             ta = tb;
         }
