@@ -163,23 +163,32 @@ fn paper_reconstruction_on_the_plant_within_the_filter_bound() {
     // sample at t = 0 as the sampled loop does, then after every `sub` steps
     let x0 = plant.initial_state();
     run.estimate(&plant, &x0, &zero_u, &grid[0]);
-    run_with_disturbance(&plant, &ctl, nu, &grid, t_end, dt, |t, x, _| {
-        step += 1;
-        if step % sub != 0 {
-            return;
-        }
-        let wk = &grid[2 * step];
-        let est = run.estimate(&plant, x, &zero_u, wk);
-        let tru = plant.linear_state(x, wk);
-        t_s.push(t);
-        z_s.push(tru[iz]);
-        zd_s.push(tru[izd]);
-        if t > 30.0 {
-            ez = ez.max((est[iz] - tru[iz]).abs());
-            ezd = ezd.max((est[izd] - tru[izd]).abs());
-            etz = etz.max(((est[itz] - tru[itz]) - (est[iz] - tru[iz])).abs());
-        }
-    });
+    run_with_disturbance(
+        &plant,
+        &ctl,
+        nu,
+        &grid,
+        t_end,
+        dt,
+        f64::INFINITY,
+        |t, x, _| {
+            step += 1;
+            if step % sub != 0 {
+                return;
+            }
+            let wk = &grid[2 * step];
+            let est = run.estimate(&plant, x, &zero_u, wk);
+            let tru = plant.linear_state(x, wk);
+            t_s.push(t);
+            z_s.push(tru[iz]);
+            zd_s.push(tru[izd]);
+            if t > 30.0 {
+                ez = ez.max((est[iz] - tru[iz]).abs());
+                ezd = ezd.max((est[izd] - tru[izd]).abs());
+                etz = etz.max(((est[itz] - tru[itz]) - (est[iz] - tru[iz])).abs());
+            }
+        },
+    );
     let az = amplitude_at(&t_s, &z_s, w, 30.0);
     let azd = amplitude_at(&t_s, &zd_s, w, 30.0);
     let ((xr, xi), (vr, vi)) = integ.ratios(w);

@@ -1,6 +1,7 @@
-//! `skyhook validate MODEL [--spec SPEC] [--out DIR] [--points N] [--json]` — the gains on the
-//! nonlinear 7-DOF plant: a virtual rolling-stock test plant (Sasaki Figs 9–13) and the control
-//! cut-off experiment (Fig 7).
+//! `skyhook validate MODEL [--spec SPEC] [--out DIR] [--points N] [--mean-flow] [--adhesion MU]
+//! [--no-wheelbase-filter] [--json]` — the gains on the nonlinear 7-DOF plant: a virtual
+//! rolling-stock test plant (Sasaki Figs 9–13), the control cut-off experiment (Fig 7) and a
+//! random-track run with ride indices, air consumption and power.
 use crate::report::plot::{Figure, Panel, Series, XScale, YScale};
 use crate::sim::validation::{
     cut_off_experiment, test_plant_sweep, SweepPoint, ValidationSettings,
@@ -12,7 +13,7 @@ use std::process::ExitCode;
 /// Arguments of `skyhook validate`.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "Example:\n  skyhook validate models/sasaki-pneumatic.json\n\nEach excitation frequency is run to steady state on the nonlinear plant (mean-flow valve sets or\nflow valves with lag and limit, orifice flow, chamber air or Boyle accumulators, bump stops)\nunder the sampled gain Kd with zero-order hold; the measured amplitude ratios are plotted over\nthe linear passive and controlled curves. The cut-off run switches the controller off mid-run."
+    after_help = "Example:\n  skyhook validate models/sasaki-pneumatic.json\n\nEach excitation frequency is run to steady state on the nonlinear plant (PWM valve sets with\ndelays, or their mean flow with --mean-flow, or flow valves with lag and limit; orifice flow,\nchamber air or Boyle accumulators, bump stops) under the sampled gain Kd with zero-order hold;\nthe measured amplitude ratios are plotted over the linear passive and controlled curves. The\ncut-off run switches the controller off mid-run. The 60 s random-track run (ERRI B176 low,\nwheelbase-filtered) compares passive and controlled, PWM and mean flow, nonlinear and linear,\nand reports the air consumption (scfm, NL/min, compressor power) or the hydraulic power."
 )]
 pub struct Args {
     /// Vehicle model file.
@@ -46,6 +47,14 @@ pub struct Args {
     /// Corner of the paper's drift-removing double integrator, Hz.
     #[arg(long, default_value_t = crate::sim::sensors::DEFAULT_CORNER_HZ)]
     pub integrator_corner: f64,
+    /// Saturate each wheel-rail contact's creep force at MU times its static normal load
+    /// (Shen-Hedrick-Elkins cubic); default: linear Kalker creep.
+    #[arg(long, value_name = "MU")]
+    pub adhesion: Option<f64>,
+    /// Random track: feed the truck the irregularity under its centre instead of the mean of
+    /// its two wheelsets' inputs (the wheelbase filter).
+    #[arg(long)]
+    pub no_wheelbase_filter: bool,
     /// JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -77,6 +86,11 @@ pub fn run_validate(
     points: usize,
     st: &ValidationSettings,
 ) -> anyhow::Result<Validation> {
+    if let Some(mu) = st.adhesion {
+        if !(mu.is_finite() && mu > 0.0) {
+            anyhow::bail!("--adhesion {mu}: the adhesion coefficient must be finite and > 0");
+        }
+    }
     let (s, _) = super::synth::synthesize_to(model, spec)?;
     if !crate::analysis::vehicle::has_track_inputs(&s.problem.ss) {
         anyhow::bail!("{}: the model has no track inputs (track.z0, track.z0.rate, track.y0, track.phi0, track.phi0.rate): validate drives the rolling-stock test plant; for the thesis's 1-DOF model use `skyhook simulate`", model.display());
@@ -222,19 +236,55 @@ pub fn summary(v: &Validation) -> String {
         "random track ({}) at {:.1} m/s, {:.0} s:\n",
         r.track, r.speed, r.duration
     );
-    o += "                           rms acc z   rms acc y  rms roll acc  Sperling z  Sperling y  Wb rms    Wd rms    stroke rms  stroke peak\n";
-    for (name, f) in [
-        ("nonlinear passive", &r.nonlinear_passive),
-        ("nonlinear controlled", &r.nonlinear_controlled),
-        ("linear passive", &r.linear_passive),
-        ("linear controlled", &r.linear_controlled),
-    ] {
+    if let Some(mu) = r.adhesion {
+        o += &format!("  creep saturated at the adhesion limit, mu = {mu}\n");
+    }
+    o += "                                 rms acc z   rms acc y  rms roll acc  Sperling z  Sperling y  Wb rms    Wd rms    stroke rms  stroke peak\n";
+    let main = format!("nonlinear LQR, {}", r.hardware);
+    let mut rows = vec![
+        ("nonlinear passive".to_string(), &r.nonlinear_passive),
+        (main, &r.nonlinear_controlled),
+    ];
+    if let Some(m) = &r.nonlinear_controlled_mean_flow {
+        rows.push(("nonlinear LQR, mean flow".into(), m));
+    }
+    rows.push(("linear passive".into(), &r.linear_passive));
+    rows.push(("linear LQR".into(), &r.linear_controlled));
+    for (name, f) in rows {
         o += &format!(
-            "  {name:<22} {:>9.4}   {:>9.4}   {:>9.4}    {:>8.3}    {:>8.3}   {:>7.4}   {:>7.4}   {:>8.2} mm  {:>7.2} mm\n",
+            "  {name:<30} {:>9.4}   {:>9.4}   {:>9.4}    {:>8.3}    {:>8.3}   {:>7.4}   {:>7.4}   {:>8.2} mm  {:>7.2} mm\n",
             f.rms_acc[0], f.rms_acc[1], f.rms_acc[2], f.sperling[0], f.sperling[1], f.weighted_rms[0], f.weighted_rms[1], f.stroke_rms_peak[0] * 1e3, f.stroke_rms_peak[1] * 1e3
         );
     }
     o += "  (accelerations in m/s^2 and rad/s^2; Sperling Wz and EN 12299 weightings from metrics::ride)\n";
+    for c in &r.consumption {
+        if c.air_mass_flow_kg_s > 0.0 {
+            o += &format!(
+                "  air, {}: {:.2} g/s = {:.1} scfm (101.325 kPa, 20 C) = {:.0} NL/min (0 C) per truck; compressor {:.2} kW isothermal .. {:.2} kW isentropic per truck = {:.1} .. {:.1} hp/car\n",
+                c.hardware,
+                c.air_mass_flow_kg_s * 1e3,
+                c.free_air_scfm,
+                c.free_air_normal_l_min,
+                c.compressor_power_w[0] * 1e-3,
+                c.compressor_power_w[1] * 1e-3,
+                c.compressor_power_hp_per_car[0],
+                c.compressor_power_hp_per_car[1]
+            );
+        }
+        if c.hydraulic_supply_power_w > 0.0 {
+            o += &format!(
+                "  hydraulic, {}: supply power (p_s - p_atm)|Q| {:.2} kW per truck\n",
+                c.hardware,
+                c.hydraulic_supply_power_w * 1e-3
+            );
+        }
+        o += &format!(
+            "  actuators, {}: mechanical power {:.3} kW net, {:.3} kW |f v| per truck\n",
+            c.hardware,
+            c.actuator_power_w[0] * 1e-3,
+            c.actuator_power_w[1] * 1e-3
+        );
+    }
     o
 }
 
@@ -257,6 +307,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             sensor_noise: args.sensor_noise,
             noise_seed: args.noise_seed,
             corner_hz: args.integrator_corner,
+            adhesion: args.adhesion,
+            wheelbase_filter: !args.no_wheelbase_filter,
             ..Default::default()
         },
     )?;
