@@ -38,7 +38,7 @@ pub enum Command {
     Check(check::Args),
     /// Frequency responses of the test plant (Sasaki Figs 9-13), passive vs controlled: CSV, JSON, SVG, PNG.
     Bode(bode::Args),
-    /// Validate the gains on the nonlinear 7-DOF plant: virtual test plant (Figs 9-13) and control cut-off (Fig 7).
+    /// Validate the gains on the nonlinear 7-DOF plant: virtual test plant (Figs 9-13), control cut-off (Fig 7), random track (ride indices, strokes, air consumption and power), with the paper's sensors by default.
     Validate(validate::Args),
     /// Solve a continuous-time algebraic Riccati equation (generic: A, B, Q, R, N from JSON).
     Care(care::CareArgs),
