@@ -396,3 +396,30 @@ fn sensor_noise_is_seeded() {
         );
     }
 }
+
+/// Bad measurement settings on the command line: exit 2, a message naming the setting and its
+/// value, and nothing written — checked before any run starts.
+#[test]
+fn validate_rejects_bad_measurement_settings() {
+    for (arg, needle) in [
+        ("--sensor-noise=-1", "sensor noise scale = -1"),
+        ("--sensor-noise=NaN", "sensor noise scale = NaN"),
+        ("--integrator-corner=0", "integrator corner (Hz) = 0"),
+        ("--integrator-corner=50", "f_c h < 1/2"),
+        ("--measurement=magic", "invalid value 'magic'"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_skyhook"))
+            .args(["validate", "models/sasaki-pneumatic.json", arg, "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{arg}: {err}");
+        assert!(err.contains(needle), "{arg}: {err}");
+        assert!(
+            std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+            "{arg}: no output written"
+        );
+    }
+}
