@@ -332,6 +332,30 @@ fn block_solve(
                     s[ii][jj] = rhs[jj * n + i0 + ii] - dot;
                 }
             }
+            if bi == 1 && bj == 1 {
+                // 1×1 block: the Kronecker system is the scalar (l + r)·z = s (Sylvester) or
+                // (l·r − 1)·z = s (Stein), with the same pivot test as `small_solve`
+                let (lv, rv) = (l.at(i0, i0), r.at(j0, j0));
+                let den = match kind {
+                    Kind::Sylvester => lv + rv,
+                    Kind::Stein => lv * rv - 1.0,
+                };
+                if den.abs() <= smin || !den.is_finite() {
+                    return Err(ControlError::SingularEquation {
+                        equation: match kind {
+                            Kind::Sylvester => "Sylvester/Lyapunov",
+                            Kind::Stein => "Stein (discrete Lyapunov)",
+                        },
+                        block: (i0, j0),
+                    });
+                }
+                let z = s[0][0] / den;
+                y.set(i0, j0, z);
+                if kind == Kind::Stein {
+                    g.set(i0, 0, z * rv);
+                }
+                continue;
+            }
             // Kronecker system for the bi×bj block Z: vec index p = ii + jj*bi
             let p = bi * bj;
             let mut mm = [[0.0f64; 4]; 4];
@@ -424,32 +448,65 @@ impl LyapunovOperator {
         })
     }
 
+    /// The operator on an already computed Schur form of `A` (e.g. one also used for the
+    /// eigenvalues of `A`).
+    pub fn from_schur(schur: RealSchur, discrete: bool) -> Self {
+        let t = Dense::from_mat(schur.t.as_ref());
+        let tt = Dense::transposed(schur.t.as_ref());
+        Self {
+            schur,
+            t,
+            tt,
+            discrete,
+        }
+    }
+
     /// The Schur form in use.
     pub fn schur(&self) -> &RealSchur {
         &self.schur
     }
 
-    /// Solve `Aᵀ X + X A = C` (continuous) or `Aᵀ X A − X = C` (discrete); with `adjoint`,
-    /// `A X + X Aᵀ = C` or `A X Aᵀ − X = C`.
-    pub fn solve(&self, c: MatRef<'_, f64>, adjoint: bool) -> Result<Mat<f64>, ControlError> {
+    /// `Uᵀ C U`: a right-hand side in the Schur basis.
+    pub fn to_schur_basis(&self, c: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
         let n = self.t.n;
         check_shape("C", c, n, n)?;
         let u = self.schur.u.as_ref();
-        let ct = u.transpose() * c * u;
-        let cd = Dense::from_mat(ct.as_ref());
+        Ok(u.transpose() * c * u)
+    }
+
+    /// Solve the equation in the Schur basis, `Tᵀ Y + Y T = C̃` (continuous) or `Tᵀ Y T − Y = C̃`
+    /// (discrete), with `adjoint` `T Y + Y Tᵀ = C̃` or `T Y Tᵀ − Y = C̃`; the solution of the
+    /// original equation for `C = U C̃ Uᵀ` is `X = U Y Uᵀ`. The operator on the Schur basis is
+    /// the original one conjugated by the orthogonal `U ⊗ U`, so it has the same 2-norm and
+    /// Frobenius-norm behaviour (‖Y‖_F = ‖X‖_F).
+    pub fn solve_in_schur_basis(
+        &self,
+        ct: MatRef<'_, f64>,
+        adjoint: bool,
+    ) -> Result<Mat<f64>, ControlError> {
+        let n = self.t.n;
+        check_shape("C", ct, n, n)?;
+        let cd = Dense::from_mat(ct);
         let b = &self.schur.blocks;
         let kind = if self.discrete {
             Kind::Stein
         } else {
             Kind::Sylvester
         };
-        // forward: Tᵀ Y + Y T  (L = Tᵀ lower, R = T upper); adjoint: T Y + Y Tᵀ
         let y = if !adjoint {
             block_solve(kind, &self.tt, b, false, &self.t, b, true, &cd)?
         } else {
             block_solve(kind, &self.t, b, true, &self.tt, b, false, &cd)?
         };
-        let ym = y.to_mat();
+        Ok(y.to_mat())
+    }
+
+    /// Solve `Aᵀ X + X A = C` (continuous) or `Aᵀ X A − X = C` (discrete); with `adjoint`,
+    /// `A X + X Aᵀ = C` or `A X Aᵀ − X = C`.
+    pub fn solve(&self, c: MatRef<'_, f64>, adjoint: bool) -> Result<Mat<f64>, ControlError> {
+        let ct = self.to_schur_basis(c)?;
+        let ym = self.solve_in_schur_basis(ct.as_ref(), adjoint)?;
+        let u = self.schur.u.as_ref();
         Ok(u * ym * u.transpose())
     }
 }

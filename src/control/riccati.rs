@@ -384,53 +384,80 @@ fn lblt_inverse_logdet(w: MatRef<'_, f64>) -> Option<(Mat<f64>, f64)> {
 /// Newton iteration for sign(H) carried out on W = J H (Byers 1987): W ← (W/c + c·J W⁻¹ J)/2,
 /// c = |det W|^{1/2n} (determinant scaling, Byers 1987; Kenney & Laub 1991) until the relative
 /// change is small. Returns sign(H) = −J W and the number of iterations.
-fn sign_of_hamiltonian(
-    mut w: Mat<f64>,
-    max_iter: usize,
-) -> Result<(Mat<f64>, usize), ControlError> {
-    let nn = w.nrows();
+///
+/// The iterate lives in one contiguous column-major buffer, updated, symmetrised and measured in
+/// one pass per iteration.
+fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize), ControlError> {
+    let nn = w0.nrows();
     let h = nn / 2;
+    let mut w: Vec<f64> = (0..nn)
+        .flat_map(|j| (0..nn).map(move |i| (i, j)))
+        .map(|(i, j)| w0[(i, j)])
+        .collect();
+    drop(w0);
+    let mut v = vec![0.0; nn * nn];
     let mut scaling = true;
     let mut prev_rel = f64::INFINITY;
     let tol = 10.0 * nn as f64 * f64::EPSILON;
     let mut converged = false;
     let mut iters = 0;
     let par = par_for(nn);
+    let singular = || ControlError::Singular {
+        matrix: "J·H in the sign iteration (eigenvalue at or near 0)",
+    };
     for k in 0..max_iter {
         iters = k + 1;
-        // W is symmetric: LBLᵀ for small orders, LU (parallel) for large ones
+        // V = W⁻¹ and log|det W|; W is symmetric: LBLᵀ below order 512, LU (parallel) above
+        let wm = MatRef::from_column_major_slice(&w, nn, nn);
         let inv = if nn < 512 {
-            lblt_inverse_logdet(w.as_ref())
+            lblt_inverse_logdet(wm)
         } else {
-            lu_inverse_logdet(w.as_ref(), par)
+            lu_inverse_logdet(wm, par)
         };
-        let Some((v, logdet)) = inv else {
-            return Err(ControlError::Singular {
-                matrix: "J·H in the sign iteration (eigenvalue at or near 0)",
-            });
-        };
+        let (vm, logdet) = inv.ok_or_else(singular)?;
+        for j in 0..nn {
+            v[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
+        }
         let c = if scaling {
             (logdet / nn as f64).exp()
         } else {
             1.0
         };
-        // J V J = [−V22, V21; V12, −V11]
-        let mut new = Mat::<f64>::zeros(nn, nn);
-        for j in 0..nn {
-            for i in 0..nn {
-                let jvj = match (i < h, j < h) {
-                    (true, true) => -v[(i + h, j + h)],
-                    (true, false) => v[(i + h, j - h)],
-                    (false, true) => v[(i - h, j + h)],
-                    (false, false) => -v[(i - h, j - h)],
-                };
-                new[(i, j)] = 0.5 * (w[(i, j)] / c + c * jvj);
+        // W_new = (W/c + c·J V J)/2 with J V J = [−V22, V21; V12, −V11], written into V's
+        // buffer column by column (column j of J V J reads column j ± h of V, so the columns are
+        // processed in pairs (j, j + h)), symmetrised below
+        // (the arithmetic is exactly that of 0.5·(w/c + c·x) entry by entry)
+        for j in 0..h {
+            let (lo, hi) = v.split_at_mut((j + h) * nn);
+            let vj = &mut lo[j * nn..(j + 1) * nn];
+            let vjh = &mut hi[..nn];
+            let wj = &w[j * nn..(j + 1) * nn];
+            let wjh = &w[(j + h) * nn..(j + h + 1) * nn];
+            for i in 0..h {
+                // column j:   rows i: −V[i+h, j+h],  rows i+h: V[i, j+h]
+                // column j+h: rows i:  V[i+h, j],    rows i+h: −V[i, j]
+                let (a, b, cc, d) = (vj[i], vj[i + h], vjh[i], vjh[i + h]);
+                vj[i] = 0.5 * (wj[i] / c + c * -d);
+                vj[i + h] = 0.5 * (wj[i + h] / c + c * cc);
+                vjh[i] = 0.5 * (wjh[i] / c + c * b);
+                vjh[i + h] = 0.5 * (wjh[i + h] / c + c * -a);
             }
         }
-        let new = sym(new.as_ref());
-        let diff = (&new - &w).norm_l1();
-        let rel = diff / new.norm_l1().max(f64::MIN_POSITIVE);
-        w = new;
+        // symmetrise, and the entrywise 1-norms of W_new and of W_new − W
+        for j in 0..nn {
+            for i in j + 1..nn {
+                let s = 0.5 * (v[i + j * nn] + v[j + i * nn]);
+                v[i + j * nn] = s;
+                v[j + i * nn] = s;
+            }
+        }
+        let (mut diff, mut norm) = (0.0f64, 0.0f64);
+        for (x, y) in v.iter().zip(&w) {
+            norm += x.abs();
+            diff += (x - y).abs();
+        }
+        std::mem::swap(&mut w, &mut v);
+        let rel = diff / norm.max(f64::MIN_POSITIVE);
         if !rel.is_finite() {
             return Err(ControlError::NoConvergence {
                 stage: "matrix sign function",
@@ -451,17 +478,13 @@ fn sign_of_hamiltonian(
         });
     }
     // S = −J W = [−W21, −W22; W11, W12]
-    let s = Mat::from_fn(
-        nn,
-        nn,
-        |i, j| {
-            if i < h {
-                -w[(i + h, j)]
-            } else {
-                w[(i - h, j)]
-            }
-        },
-    );
+    let s = Mat::from_fn(nn, nn, |i, j| {
+        if i < h {
+            -w[(i + h) + j * nn]
+        } else {
+            w[(i - h) + j * nn]
+        }
+    });
     Ok((s, iters))
 }
 
@@ -612,19 +635,26 @@ fn boundary_distance(h: MatRef<'_, f64>, discrete: bool) -> f64 {
 // ---------------------------------------------------------------------------------------------
 // condition estimation (Hager 1984 / Higham 1988 1-norm estimator on Ω⁻¹)
 
-/// Estimate ‖Ω⁻¹‖₁ of the n²×n² matrix of Ω(Z) = AcᵀZ + ZAc (or AcᵀZAc − Z) and return it with
-/// the Newton correction norm ‖Ω⁻¹(Res)‖_F.
+/// Estimate ‖Ω⁻¹‖₁ and return it with the Newton correction norm ‖Ω⁻¹(Res)‖_F.
+///
+/// As in SLICOT (SB02RD calls SB03QY/SB03SY, which run LAPACK's DLACN2 on the Schur form), the
+/// estimator works on the operator in the closed loop's Schur basis, Ω̃ = (U ⊗ U)ᵀ Ω (U ⊗ U),
+/// Ω̃(Y) = TᵀY + YT (DARE: TᵀYT − Y): no transformation per solve. U ⊗ U is orthogonal, so
+/// ‖Ω̃⁻¹‖₂ = ‖Ω⁻¹‖₂ and the estimate (a lower bound of ‖Ω̃⁻¹‖₁) lies within a factor n of
+/// ‖Ω⁻¹‖₂ (‖M‖₂/n ≤ ‖M‖₁ ≤ n‖M‖₂ for an n²×n² matrix M), the same guarantee as an estimate of
+/// ‖Ω⁻¹‖₁ itself; and ‖Ω⁻¹(Res)‖_F = ‖Ω̃⁻¹(UᵀRes U)‖_F exactly.
 fn estimate_inverse_sep(
     op: &LyapunovOperator,
     n: usize,
     res: MatRef<'_, f64>,
 ) -> Result<(f64, f64), ControlError> {
-    let corr = fro(op.solve(res, false)?.as_ref());
+    let res_t = op.to_schur_basis(res)?;
+    let corr = fro(op.solve_in_schur_basis(res_t.as_ref(), false)?.as_ref());
     let mut x = Mat::<f64>::from_fn(n, n, |_, _| 1.0 / (n * n) as f64);
     let mut est = 0.0f64;
     let mut last_j = usize::MAX;
     for it in 0..4 {
-        let y = op.solve(x.as_ref(), false)?;
+        let y = op.solve_in_schur_basis(x.as_ref(), false)?;
         let e: f64 = (0..n)
             .flat_map(|j| (0..n).map(move |i| (i, j)))
             .map(|(i, j)| y[(i, j)].abs())
@@ -635,7 +665,7 @@ fn estimate_inverse_sep(
         }
         est = est.max(e);
         let xi = Mat::<f64>::from_fn(n, n, |i, j| if y[(i, j)] >= 0.0 { 1.0 } else { -1.0 });
-        let z = op.solve(xi.as_ref(), true)?;
+        let z = op.solve_in_schur_basis(xi.as_ref(), true)?;
         let (mut bj, mut bv) = (0usize, -1.0f64);
         let mut ztx = 0.0;
         for j in 0..n {
@@ -656,6 +686,30 @@ fn estimate_inverse_sep(
         x[(bj % n, bj / n)] = 1.0;
     }
     Ok((est, corr))
+}
+
+/// Closed-loop eigenvalues (faer's eigenvalue routine), and with `estimate` the Lyapunov
+/// (`discrete`: Stein) operator on the closed loop's real Schur form, computed once for the
+/// whole condition estimate.
+///
+/// The eigenvalues are deliberately not read off that Schur form (nalgebra's): the two
+/// algorithms agree only to the eigenvalues' own condition (measured: 4e-9 on a random
+/// single-input n = 9 closed loop), and the reported eigenvalues are promised to be eig(A − BK)
+/// as computed by the crate's eigenvalue routine everywhere else.
+type ClosedLoop = (Vec<(f64, f64)>, Option<LyapunovOperator>);
+
+fn closed_loop(
+    acl: MatRef<'_, f64>,
+    estimate: bool,
+    discrete: bool,
+) -> Result<ClosedLoop, ControlError> {
+    let ev = sorted_eigenvalues(acl)?;
+    let op = if estimate {
+        Some(LyapunovOperator::new(acl, discrete)?)
+    } else {
+        None
+    };
+    Ok((ev, op))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -787,7 +841,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             })?;
     let k = llt.solve(&bt_x);
     let acl = &p.d.a - mm(p.d.b.as_ref(), k.as_ref());
-    let ev = sorted_eigenvalues(acl.as_ref())?;
+    let (ev, op) = closed_loop(acl.as_ref(), s.estimate_condition, false)?;
     let max_re = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
     let dist = ev.iter().map(|z| z.0.abs()).fold(f64::INFINITY, f64::min);
     if max_re >= 0.0 {
@@ -823,10 +877,9 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         s.max_relative_residual,
         steps,
     )?;
-    let (cond, ferr, isep) = if s.estimate_condition {
-        let ac = &p.at - mm(p.g.as_ref(), x.as_ref());
-        let op = LyapunovOperator::new(ac.as_ref(), false)?;
-        condition_from(&op, n, &cur.res, cur.denom, fro(x.as_ref()))?
+    let (cond, ferr, isep) = if let Some(op) = &op {
+        // A − BK = Ã − GX: the operator of the refinement
+        condition_from(op, n, &cur.res, cur.denom, fro(x.as_ref()))?
     } else {
         (f64::NAN, f64::NAN, f64::NAN)
     };
@@ -1076,7 +1129,7 @@ fn dare_core(
     };
     let k = cur.k.clone();
     let acl = cur.acl.clone();
-    let ev = sorted_eigenvalues(acl.as_ref())?;
+    let (ev, op) = closed_loop(acl.as_ref(), s.estimate_condition, true)?;
     let modulus = |z: &(f64, f64)| (z.0 * z.0 + z.1 * z.1).sqrt();
     let max_mod = ev.iter().map(modulus).fold(0.0, f64::max);
     let dist = ev
@@ -1110,9 +1163,8 @@ fn dare_core(
         s.max_relative_residual,
         steps,
     )?;
-    let (cond, ferr, isep) = if s.estimate_condition {
-        let op = LyapunovOperator::new(acl.as_ref(), true)?;
-        condition_from(&op, n, &cur.res, cur.denom, fro(x.as_ref()))?
+    let (cond, ferr, isep) = if let Some(op) = &op {
+        condition_from(op, n, &cur.res, cur.denom, fro(x.as_ref()))?
     } else {
         (f64::NAN, f64::NAN, f64::NAN)
     };
