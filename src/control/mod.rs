@@ -54,13 +54,17 @@
 //!    Hamiltonian/pencil) from the stability boundary above 2·n·ε·‖H‖_F (scaled H; DARE: of the
 //!    pencil [L, M]); relative residual ≤ `max_relative_residual`.
 //! 6. **Certificate** in the sense of SLICOT SB02RD (Byers 1985; Kenney & Hewer 1990; Ghavimi &
-//!    Laub 1995): with Ω(Z) = AcᵀZ + ZAc (DARE: AcᵀZAc − Z) on the closed loop, `sep⁻¹` =
-//!    ‖Ω⁻¹‖₁ of the n²×n² operator matrix is estimated by Hager's method (Hager 1984; Higham 1988,
-//!    the estimator in LAPACK xLACN2, as SB02RD uses it); it is a lower bound of ‖Ω⁻¹‖₁ and within
-//!    a factor n of ‖Ω⁻¹‖₂. Then
+//!    Laub 1995): with Ω(Z) = AcᵀZ + ZAc (DARE: AcᵀZAc − Z) on the closed loop Ac = A − BK and
+//!    its real Schur form Ac = U T Uᵀ (computed once per solve), `sep⁻¹` = ‖Ω̃⁻¹‖₁ of the n²×n²
+//!    matrix of the operator in the Schur basis, Ω̃(Y) = TᵀY + YT (DARE: TᵀYT − Y), is estimated
+//!    by Hager's method (Hager 1984; Higham 1988, the estimator in LAPACK xLACN2), as SB02RD does
+//!    through SB03QY/SB03SY: each estimator step is one triangular Bartels–Stewart solve, with no
+//!    transformation by U. Ω̃ = (U ⊗ U)ᵀ Ω (U ⊗ U) with U ⊗ U orthogonal, so ‖Ω̃⁻¹‖₂ = ‖Ω⁻¹‖₂, and
+//!    the estimate (a lower bound of ‖Ω̃⁻¹‖₁) lies within a factor n of ‖Ω⁻¹‖₂. Then
 //!    - `condition_estimate` κ = ‖Ω⁻¹‖·(‖Q̃‖_F + 2‖Ã‖_F‖X‖_F + ‖G‖_F‖X‖_F²)/‖X‖_F (DARE: the
 //!      residual denominator), an upper bound of Byers' condition number up to the norm estimate;
 //!    - `forward_error_estimate` = (‖Ω⁻¹(Res)‖_F + ‖Ω⁻¹‖·γ)/‖X‖_F with γ = (n + 4)·ε·denominator
+//!      (‖Ω⁻¹(Res)‖_F = ‖Ω̃⁻¹(UᵀRes U)‖_F exactly)
 //!      the rounding error of the computed residual: the first-order error ΔX ≈ −Ω⁻¹(Res)
 //!      (one more Newton step) plus what rounding hides.
 //!
@@ -82,8 +86,22 @@
 //! ## Performance notes
 //!
 //! The sign iteration costs about 8 inversions of the 2n×2n matrix J·H (LBLᵀ below order 512,
-//! parallel LU above); the condition estimate adds a real Schur form of A − BK (nalgebra) and
-//! 5–9 Lyapunov solves. Set `estimate_condition: false` when only X and K are needed.
+//! parallel LU above); its update, symmetrisation and convergence measure are one pass over a
+//! contiguous buffer. The condition estimate adds one real Schur form of A − BK (nalgebra's
+//! unblocked QR: faer 0.24 keeps its own private) and 5–9 triangular Lyapunov solves in the
+//! Schur basis; from n = 100 the Schur form runs beside the closed-loop eigenvalues, and the
+//! correction solve beside the estimator, on two threads (deterministic: the results do not
+//! depend on the thread). Set `estimate_condition: false` when only X and K are needed. Where an
+//! n = 17 solve spends its instructions (callgrind, 4.7 M per solve): the sign iteration ≈ 45 %
+//! (nearly all in faer's LBLᵀ factorisation and inverse), the condition estimate ≈ 33 % (its
+//! Schur form ≈ 11 %), the eigenvalues of A − BK ≈ 11 %, validation, extraction of X and the
+//! residual the rest.
+//!
+//! Tried and not kept: a Gauss–Jordan inversion on plain arrays (a third fewer instructions than
+//! faer's LBLᵀ at order 34, but it lost up to 4.5 of CAREX 13's residual digits); stopping the
+//! sign iteration one step early on quadratic convergence (one inversion less, but CAREX 17 lost
+//! 1.2 digits); reading the closed-loop eigenvalues off the estimate's Schur form (nalgebra's and
+//! faer's eigenvalues of an ill-conditioned closed loop differ by more than rounding).
 //!
 //! ## FAQ — which modelling mistake each error usually means
 //!

@@ -24,8 +24,8 @@ pub struct RiccatiSettings {
     /// Check that Q − N R⁻¹ Nᵀ ⪰ 0 (default true). Some published benchmarks (CAREX 11, DAREX 4
     /// without its cross term) have indefinite Q yet a stabilising solution; they turn this off.
     pub require_psd_q: bool,
-    /// Estimate the condition number and forward error (default true). Costs about 6
-    /// Lyapunov/Stein solves on the closed-loop Schur form.
+    /// Estimate the condition number and forward error (default true). Costs one real Schur
+    /// form of A − BK and 5–9 triangular Lyapunov/Stein solves in its basis.
     pub estimate_condition: bool,
 }
 
@@ -648,8 +648,29 @@ fn estimate_inverse_sep(
     n: usize,
     res: MatRef<'_, f64>,
 ) -> Result<(f64, f64), ControlError> {
-    let res_t = op.to_schur_basis(res)?;
-    let corr = fro(op.solve_in_schur_basis(res_t.as_ref(), false)?.as_ref());
+    // the correction solve is independent of the estimator's solves: on its own thread when the
+    // order makes a thread worth it (the results do not depend on the thread used)
+    let corr_solve = || -> Result<f64, ControlError> {
+        let res_t = op.to_schur_basis(res)?;
+        Ok(fro(op
+            .solve_in_schur_basis(res_t.as_ref(), false)?
+            .as_ref()))
+    };
+    let (corr, est) = if n >= PARALLEL_ORDER {
+        rayon::join(corr_solve, || hager_estimate(op, n))
+    } else {
+        (corr_solve(), hager_estimate(op, n))
+    };
+    Ok((est?, corr?))
+}
+
+/// Orders from which the independent parts of the certificate (the closed-loop eigenvalues and
+/// Schur form; the correction solve and the norm estimator) run on two threads. Below it the
+/// fork/join overhead is comparable with the work (n = 100: about 5 ms per part).
+const PARALLEL_ORDER: usize = 100;
+
+/// Hager's estimate of ‖Ω̃⁻¹‖₁ (see [`estimate_inverse_sep`]).
+fn hager_estimate(op: &LyapunovOperator, n: usize) -> Result<f64, ControlError> {
     let mut x = Mat::<f64>::from_fn(n, n, |_, _| 1.0 / (n * n) as f64);
     let mut est = 0.0f64;
     let mut last_j = usize::MAX;
@@ -685,7 +706,7 @@ fn estimate_inverse_sep(
         x = Mat::<f64>::zeros(n, n);
         x[(bj % n, bj / n)] = 1.0;
     }
-    Ok((est, corr))
+    Ok(est)
 }
 
 /// Closed-loop eigenvalues (faer's eigenvalue routine), and with `estimate` the Lyapunov
@@ -703,13 +724,16 @@ fn closed_loop(
     estimate: bool,
     discrete: bool,
 ) -> Result<ClosedLoop, ControlError> {
-    let ev = sorted_eigenvalues(acl)?;
-    let op = if estimate {
-        Some(LyapunovOperator::new(acl, discrete)?)
+    if !estimate {
+        return Ok((sorted_eigenvalues(acl)?, None));
+    }
+    let schur = || LyapunovOperator::new(acl, discrete);
+    let (ev, op) = if acl.nrows() >= PARALLEL_ORDER {
+        rayon::join(|| sorted_eigenvalues(acl), schur)
     } else {
-        None
+        (sorted_eigenvalues(acl), schur())
     };
-    Ok((ev, op))
+    Ok((ev?, Some(op?)))
 }
 
 // ---------------------------------------------------------------------------------------------
