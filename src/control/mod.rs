@@ -93,7 +93,7 @@
 //! correction solve beside the estimator, on two threads (deterministic: the results do not
 //! depend on the thread). Set `estimate_condition: false` when only X and K are needed. Where an
 //! n = 17 solve spends its instructions (callgrind, 4.7 M per solve): the sign iteration ≈ 45 %
-//! (nearly all in faer's LBLᵀ factorisation and inverse), the condition estimate ≈ 33 % (its
+//! (four fifths of it in faer's LBLᵀ factorisation and inverse), the condition estimate ≈ 33 % (its
 //! Schur form ≈ 11 %), the eigenvalues of A − BK ≈ 11 %, validation, extraction of X and the
 //! residual the rest.
 //!
