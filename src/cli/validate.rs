@@ -233,8 +233,11 @@ pub fn summary(v: &Validation) -> String {
     );
     let r = &v.random_track;
     o += &format!(
-        "random track ({}) at {:.1} m/s, {:.0} s:\n",
-        r.track, r.speed, r.duration
+        "random track ({}) at {:.1} m/s, {:.0} s; nonlinear LQR runs on the {} measurement, the linear prediction on the exact state:\n",
+        r.track,
+        r.speed,
+        r.duration,
+        v.measurement.name()
     );
     if let Some(mu) = r.adhesion {
         o += &format!("  creep saturated at the adhesion limit, mu = {mu}\n");
