@@ -42,7 +42,9 @@ fn controlled_static_response_is_passive_iff_gain_ignores_the_shift() {
     for m in ["sasaki-pneumatic", "sasaki-hydraulic"] {
         let (ss, k) = design(m);
         let v = static_shifts(&ss);
-        // The shipped full-state gain sees the shift: its static vertical ratio is not 1.
+        // The shipped full-state gain sees the shift: its static vertical ratio is not 1. The
+        // bound 0.1 is far above the solve's error (≤ 1e-6, below) and far below the measured
+        // departures (1.14 pneumatic, 0.90 hydraulic): it tells "sees the shift" from rounding.
         let r = static_ratios(&ss, &k).unwrap();
         assert!((r[0].1 - 1.0).abs() > 0.1, "{m}: Fig 9 static {}", r[0].1);
         // Project the shift out of the gain: K' = K (I − V (VᵀV)⁻¹ Vᵀ), so K' v = 0. Then the

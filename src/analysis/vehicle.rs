@@ -97,19 +97,24 @@ pub fn has_track_inputs(m: &Model) -> bool {
         .all(|s| m.disturbance(s).is_some())
 }
 
+fn require_track_inputs(m: &Model) -> Result<(), AnalysisError> {
+    if has_track_inputs(m) {
+        return Ok(());
+    }
+    Err(AnalysisError::InvalidParameter {
+        field: "model",
+        value: f64::NAN,
+        reason: "the model has no track inputs [track.z0, track.z0.rate, track.y0, track.phi0, track.phi0.rate] (Sasaki's E vector)",
+    })
+}
+
 /// Passive and controlled responses from the three channels to the three displacements.
 pub fn test_plant_responses(
     m: &Model,
     k: &Mat<f64>,
     omegas: &[f64],
 ) -> Result<(FrequencyResponse, FrequencyResponse), AnalysisError> {
-    if !has_track_inputs(m) {
-        return Err(AnalysisError::InvalidParameter {
-            field: "model",
-            value: f64::NAN,
-            reason: "the model has no track inputs [track.z0, track.z0.rate, track.y0, track.phi0, track.phi0.rate] (Sasaki's E vector)",
-        });
-    }
+    require_track_inputs(m)?;
     let n = m.a.nrows();
     let c = displacement_rows(m, n);
     let (bp, cp, dp) = excitation_model(m, &m.a, &c);
@@ -157,9 +162,11 @@ pub const PASSIVE_STATIC_OMEGA: f64 = 1e-4;
 /// drift-removed accelerometer integration avoids this (the absolute displacements it
 /// reconstructs decay at DC).
 pub fn static_ratios(m: &Model, k: &Mat<f64>) -> Result<Vec<(f64, f64)>, AnalysisError> {
-    let (p, _) = test_plant_responses(m, k, &[PASSIVE_STATIC_OMEGA])?;
+    require_track_inputs(m)?;
+    let rows = displacement_rows(m, m.a.nrows());
+    let (bp, cp, dp) = excitation_model(m, &m.a, &rows);
+    let p = frequency_response(&m.a, &bp, &cp, &dp, &[PASSIVE_STATIC_OMEGA])?;
     let acl = &m.a - &m.b * k;
-    let rows = displacement_rows(m, acl.nrows());
     let (bc, cc, dc) = excitation_model(m, &acl, &rows);
     let g0 = frequency_response(&acl, &bc, &cc, &dc, &[0.0])?;
     Ok(FIGURES

@@ -638,7 +638,8 @@ impl Flows {
 /// RK4 weights of the four stages (for quadratures carried along a step).
 const RK4_WEIGHTS: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
 
-fn gain_times(k: &Mat<f64>, z: &[f64], u: &mut [f64]) {
+/// u = −K z.
+pub(crate) fn gain_times(k: &Mat<f64>, z: &[f64], u: &mut [f64]) {
     for (i, ui) in u.iter_mut().enumerate() {
         let mut s = 0.0;
         for (j, zj) in z.iter().enumerate() {
@@ -650,20 +651,20 @@ fn gain_times(k: &Mat<f64>, z: &[f64], u: &mut [f64]) {
 
 /// Classical fixed-step RK4 with its stage buffers; `f(stage, t, x, ẋ)` is called at the stages
 /// 0 (t), 1 and 2 (t + h/2) and 3 (t + h), so callers can hold inputs per stage.
-struct Rk4 {
+pub(crate) struct Rk4 {
     k: [Vec<f64>; 4],
     xs: Vec<f64>,
 }
 
 impl Rk4 {
-    fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize) -> Self {
         Rk4 {
             k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
             xs: vec![0.0; n],
         }
     }
 
-    fn step(
+    pub(crate) fn step(
         &mut self,
         x: &mut [f64],
         t: f64,

@@ -993,13 +993,7 @@ impl MeasurementRun {
         u: &mut [f64],
     ) {
         let z = self.estimate(plant, x, u, w);
-        for (i, ui) in u.iter_mut().enumerate() {
-            let mut s = 0.0;
-            for (j, zj) in z.iter().enumerate() {
-                s -= kd[(i, j)] * zj;
-            }
-            *ui = s;
-        }
+        crate::sim::railcar::gain_times(kd, &z, u);
         self.applied(u);
     }
 

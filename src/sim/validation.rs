@@ -570,7 +570,7 @@ pub fn random_track(
         let every = ((period / dt).round() as usize).max(1);
         let mut x = vec![0.0; n];
         let mut u = vec![0.0; nu];
-        let f = |x: &[f64], u: &[f64], w: &[f64; 5], dx: &mut Vec<f64>| {
+        let f = |x: &[f64], u: &[f64], w: &[f64; 5], dx: &mut [f64]| {
             for (i, di) in dx.iter_mut().enumerate() {
                 let mut v = 0.0;
                 for (j, xj) in x.iter().enumerate() {
@@ -585,13 +585,7 @@ pub fn random_track(
                 *di = v;
             }
         };
-        let (mut k1, mut k2, mut k3, mut k4, mut xs) = (
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-        );
+        let mut rk = super::railcar::Rk4::new(n);
         let mut acc: [Vec<f64>; 3] = Default::default();
         let mut strokes: Vec<Vec<f64>> = vec![Vec::new(); so.actuators.len()];
         let steps = (t_end / dt).round() as usize;
@@ -614,22 +608,10 @@ pub fn random_track(
                 &w_grid[2 * step + 1],
                 &w_grid[2 * step + 2],
             );
-            f(&x, &u, w0, &mut k1);
-            for i in 0..n {
-                xs[i] = x[i] + 0.5 * dt * k1[i];
-            }
-            f(&xs, &u, w1, &mut k2);
-            for i in 0..n {
-                xs[i] = x[i] + 0.5 * dt * k2[i];
-            }
-            f(&xs, &u, w1, &mut k3);
-            for i in 0..n {
-                xs[i] = x[i] + dt * k3[i];
-            }
-            f(&xs, &u, w2, &mut k4);
-            for i in 0..n {
-                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
+            let ws = [w0, w1, w1, w2];
+            rk.step(&mut x, 0.0, dt, |stage, _, xv, dxv| {
+                f(xv, &u, ws[stage], dxv)
+            });
             if (step + 1) as f64 * dt <= settle {
                 continue;
             }
