@@ -118,8 +118,23 @@ fn accept(
 // ---------------------------------------------------------------------------------------------
 // small helpers
 
+/// Frobenius norm: the plain sum of squares when it stays clear of overflow and underflow (then its
+/// relative error is at most (mn + 1)·ε, Higham, *Accuracy and Stability*, §3.1), else faer's
+/// scaled, overflow-safe norm (at n = 17 the plain sum is about ten times cheaper).
 fn fro(m: MatRef<'_, f64>) -> f64 {
-    m.norm_l2()
+    let mut s = 0.0;
+    for j in 0..m.ncols() {
+        let col = m.col(j);
+        for i in 0..m.nrows() {
+            s += col[i] * col[i];
+        }
+    }
+    // below MIN_POSITIVE/ε the squares of small entries may have underflowed
+    if s.is_finite() && s >= f64::MIN_POSITIVE / f64::EPSILON {
+        s.sqrt()
+    } else {
+        m.norm_l2()
+    }
 }
 
 fn sym(m: MatRef<'_, f64>) -> Mat<f64> {
@@ -277,9 +292,18 @@ fn validate(
 }
 
 /// λ_min(Q̃) ≥ −n·ε·scale, scale = max(‖Q‖_F, ‖N R⁻¹ Nᵀ‖_F).
+///
+/// A Cholesky factorisation of Q̃ + tol·I decides first: it exists exactly when λ_min(Q̃) > −tol,
+/// up to the factorisation's own backward error (Higham, *Accuracy and Stability*, Thm 10.7), the
+/// same rounding level as the eigenvalue test. Only when it fails is λ_min computed, to decide
+/// and to report it (a fifth of the cost of an eigenvalue decomposition at n = 17).
 fn check_psd(qt: MatRef<'_, f64>, scale: f64) -> Result<(), ControlError> {
     let n = qt.nrows();
     let tol = n as f64 * f64::EPSILON * scale;
+    let shifted = Mat::from_fn(n, n, |i, j| qt[(i, j)] + if i == j { tol } else { 0.0 });
+    if tol > 0.0 && shifted.llt(Side::Lower).is_ok() {
+        return Ok(());
+    }
     let lmin = min_sym_eigenvalue(qt);
     if lmin.is_nan() || lmin < -tol {
         return Err(ControlError::NotPositiveSemidefinite {
@@ -381,6 +405,12 @@ fn lblt_inverse_logdet(w: MatRef<'_, f64>) -> Option<(Mat<f64>, f64)> {
 // ---------------------------------------------------------------------------------------------
 // matrix sign function on W = J·H (symmetric for Hamiltonian H)
 
+/// Orders of J·H up to which the sign iteration inverts with [`super::bunch_kaufman`] rather
+/// than faer's blocked LBLᵀ. Measured (random systems, m = n/6, whole solve without the
+/// estimate): n = 17 10–25 % faster, n = 50 2× faster, n = 100 25 % faster, n = 200 the same —
+/// above it the unblocked loops lose to faer's cache blocking.
+const SMALL_ORDER: usize = 256;
+
 /// Newton iteration for sign(H) carried out on W = J H (Byers 1987): W ← (W/c + c·J W⁻¹ J)/2,
 /// c = |det W|^{1/2n} (determinant scaling, Byers 1987; Kenney & Laub 1991) until the relative
 /// change is small. Returns sign(H) = −J W and the number of iterations.
@@ -396,6 +426,7 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
         .collect();
     drop(w0);
     let mut v = vec![0.0; nn * nn];
+    let mut bk = super::bunch_kaufman::Workspace::default();
     let mut scaling = true;
     let mut prev_rel = f64::INFINITY;
     let tol = 10.0 * nn as f64 * f64::EPSILON;
@@ -408,16 +439,21 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
     for k in 0..max_iter {
         iters = k + 1;
         // V = W⁻¹ and log|det W|; W is symmetric: LBLᵀ below order 512, LU (parallel) above
-        let wm = MatRef::from_column_major_slice(&w, nn, nn);
-        let inv = if nn < 512 {
-            lblt_inverse_logdet(wm)
+        let logdet = if nn <= SMALL_ORDER {
+            super::bunch_kaufman::inverse_logdet(&w, nn, &mut bk, &mut v).ok_or_else(singular)?
         } else {
-            lu_inverse_logdet(wm, par)
+            let wm = MatRef::from_column_major_slice(&w, nn, nn);
+            let inv = if nn < 512 {
+                lblt_inverse_logdet(wm)
+            } else {
+                lu_inverse_logdet(wm, par)
+            };
+            let (vm, logdet) = inv.ok_or_else(singular)?;
+            for j in 0..nn {
+                v[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
+            }
+            logdet
         };
-        let (vm, logdet) = inv.ok_or_else(singular)?;
-        for j in 0..nn {
-            v[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
-        }
         let c = if scaling {
             (logdet / nn as f64).exp()
         } else {
