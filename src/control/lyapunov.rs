@@ -161,6 +161,18 @@ impl Dense {
 /// Solve a small dense system `M y = r` (order ≤ 4) by complete pivoting. Returns false when a
 /// pivot is below `smin`.
 fn small_solve(p: usize, m: &mut [[f64; 4]; 4], r: &mut [f64; 4], smin: f64) -> bool {
+    // the order as a constant, so that the loops below unroll (the same arithmetic in the same
+    // order for every order)
+    match p {
+        2 => small_solve_n::<2>(m, r, smin),
+        3 => small_solve_n::<3>(m, r, smin),
+        _ => small_solve_n::<4>(m, r, smin),
+    }
+}
+
+#[inline(always)]
+fn small_solve_n<const P: usize>(m: &mut [[f64; 4]; 4], r: &mut [f64; 4], smin: f64) -> bool {
+    let p = P;
     let mut perm_col = [0usize, 1, 2, 3];
     for k in 0..p {
         // complete pivot
@@ -272,11 +284,7 @@ fn block_solve(
     let mut f = vec![0.0; n * 2];
     for &(j0, bj) in &col_order {
         // F = Σ_{l prior to j} Y_l R_lj, over columns already solved
-        let prior_cols: Box<dyn Iterator<Item = usize>> = if r_upper {
-            Box::new(0..j0)
-        } else {
-            Box::new(j0 + bj..m)
-        };
+        let prior_cols = if r_upper { 0..j0 } else { j0 + bj..m };
         f.iter_mut().for_each(|x| *x = 0.0);
         for lcol in prior_cols {
             for jj in 0..bj {
@@ -311,104 +319,157 @@ fn block_solve(
                 }
             }
         }
-        // row blocks
+        // row blocks (each block shape its own instance, so that the small loops unroll)
         for &(i0, bi) in &row_order {
-            let prior_rows: std::ops::Range<usize> = if l_upper { i0 + bi..n } else { 0..i0 };
-            // s = rhs_i − Σ_{k prior} L_ik (Y_kj  or  G_kj)
-            let mut s = [[0.0f64; 2]; 2];
-            for ii in 0..bi {
-                for jj in 0..bj {
-                    let row = &lr[(i0 + ii) * n..(i0 + ii + 1) * n];
-                    let src = match kind {
-                        Kind::Sylvester => &y.v[(j0 + jj) * n..(j0 + jj + 1) * n],
-                        Kind::Stein => &g.v[jj * n..(jj + 1) * n],
-                    };
-                    let pr = prior_rows.clone();
-                    let dot: f64 = row[pr.clone()]
-                        .iter()
-                        .zip(&src[pr])
-                        .map(|(a, b)| a * b)
-                        .sum();
-                    s[ii][jj] = rhs[jj * n + i0 + ii] - dot;
-                }
-            }
-            if bi == 1 && bj == 1 {
-                // 1×1 block: the Kronecker system is the scalar (l + r)·z = s (Sylvester) or
-                // (l·r − 1)·z = s (Stein), with the same pivot test as `small_solve`
-                let (lv, rv) = (l.at(i0, i0), r.at(j0, j0));
-                let den = match kind {
-                    Kind::Sylvester => lv + rv,
-                    Kind::Stein => lv * rv - 1.0,
-                };
-                if den.abs() <= smin || !den.is_finite() {
-                    return Err(ControlError::SingularEquation {
-                        equation: match kind {
-                            Kind::Sylvester => "Sylvester/Lyapunov",
-                            Kind::Stein => "Stein (discrete Lyapunov)",
-                        },
-                        block: (i0, j0),
-                    });
-                }
-                let z = s[0][0] / den;
-                y.set(i0, j0, z);
-                if kind == Kind::Stein {
-                    g.set(i0, 0, z * rv);
-                }
-                continue;
-            }
-            // Kronecker system for the bi×bj block Z: vec index p = ii + jj*bi
-            let p = bi * bj;
-            let mut mm = [[0.0f64; 4]; 4];
-            let mut rr = [0.0f64; 4];
-            for jj in 0..bj {
-                for ii in 0..bi {
-                    let row = ii + jj * bi;
-                    rr[row] = s[ii][jj];
-                    for qj in 0..bj {
-                        for qi in 0..bi {
-                            let col = qi + qj * bi;
-                            let lv = l.at(i0 + ii, i0 + qi);
-                            let rv = r.at(j0 + qj, j0 + jj);
-                            let v = match kind {
-                                Kind::Sylvester => {
-                                    (if qj == jj { lv } else { 0.0 })
-                                        + (if qi == ii { rv } else { 0.0 })
-                                }
-                                Kind::Stein => lv * rv - if row == col { 1.0 } else { 0.0 },
-                            };
-                            mm[row][col] = v;
-                        }
-                    }
-                }
-            }
-            if !small_solve(p, &mut mm, &mut rr, smin) {
-                return Err(ControlError::SingularEquation {
-                    equation: match kind {
-                        Kind::Sylvester => "Sylvester/Lyapunov",
-                        Kind::Stein => "Stein (discrete Lyapunov)",
-                    },
-                    block: (i0, j0),
-                });
-            }
-            for jj in 0..bj {
-                for ii in 0..bi {
-                    y.set(i0 + ii, j0 + jj, rr[ii + jj * bi]);
-                }
-            }
-            if kind == Kind::Stein {
-                for ii in 0..bi {
-                    for jj in 0..bj {
-                        let mut acc = 0.0;
-                        for q in 0..bj {
-                            acc += y.at(i0 + ii, j0 + q) * r.at(j0 + q, j0 + jj);
-                        }
-                        g.set(i0 + ii, jj, acc);
-                    }
-                }
+            let cx = BlockCtx {
+                kind,
+                l,
+                r,
+                lr: &lr,
+                rhs: &rhs,
+                n,
+                smin,
+                prior_rows: if l_upper { i0 + bi..n } else { 0..i0 },
+                i0,
+                j0,
+            };
+            match (bi, bj) {
+                (1, 1) => block_step::<1, 1>(&cx, &mut y, &mut g)?,
+                (1, 2) => block_step::<1, 2>(&cx, &mut y, &mut g)?,
+                (2, 1) => block_step::<2, 1>(&cx, &mut y, &mut g)?,
+                _ => block_step::<2, 2>(&cx, &mut y, &mut g)?,
             }
         }
     }
     Ok(y)
+}
+
+/// What one block step of [`block_solve`] reads.
+struct BlockCtx<'a> {
+    kind: Kind,
+    l: &'a Dense,
+    r: &'a Dense,
+    lr: &'a [f64],
+    rhs: &'a [f64],
+    n: usize,
+    smin: f64,
+    prior_rows: std::ops::Range<usize>,
+    i0: usize,
+    j0: usize,
+}
+
+/// Solve for the BI×BJ block of Y at (i0, j0) (see [`block_solve`]).
+#[inline(always)]
+fn block_step<const BI: usize, const BJ: usize>(
+    cx: &BlockCtx<'_>,
+    y: &mut Dense,
+    g: &mut Dense,
+) -> Result<(), ControlError> {
+    let BlockCtx {
+        kind,
+        l,
+        r,
+        lr,
+        rhs,
+        n,
+        smin,
+        ref prior_rows,
+        i0,
+        j0,
+    } = *cx;
+    let (bi, bj) = (BI, BJ);
+    // s = rhs_i − Σ_{k prior} L_ik (Y_kj  or  G_kj)
+    let mut s = [[0.0f64; 2]; 2];
+    for ii in 0..bi {
+        for jj in 0..bj {
+            let row = &lr[(i0 + ii) * n..(i0 + ii + 1) * n];
+            let src = match kind {
+                Kind::Sylvester => &y.v[(j0 + jj) * n..(j0 + jj + 1) * n],
+                Kind::Stein => &g.v[jj * n..(jj + 1) * n],
+            };
+            let pr = prior_rows.clone();
+            let dot: f64 = row[pr.clone()]
+                .iter()
+                .zip(&src[pr])
+                .map(|(a, b)| a * b)
+                .sum();
+            s[ii][jj] = rhs[jj * n + i0 + ii] - dot;
+        }
+    }
+    if bi == 1 && bj == 1 {
+        // 1×1 block: the Kronecker system is the scalar (l + r)·z = s (Sylvester) or
+        // (l·r − 1)·z = s (Stein), with the same pivot test as `small_solve`
+        let (lv, rv) = (l.at(i0, i0), r.at(j0, j0));
+        let den = match kind {
+            Kind::Sylvester => lv + rv,
+            Kind::Stein => lv * rv - 1.0,
+        };
+        if den.abs() <= smin || !den.is_finite() {
+            return Err(ControlError::SingularEquation {
+                equation: match kind {
+                    Kind::Sylvester => "Sylvester/Lyapunov",
+                    Kind::Stein => "Stein (discrete Lyapunov)",
+                },
+                block: (i0, j0),
+            });
+        }
+        let z = s[0][0] / den;
+        y.set(i0, j0, z);
+        if kind == Kind::Stein {
+            g.set(i0, 0, z * rv);
+        }
+        return Ok(());
+    }
+    // Kronecker system for the bi×bj block Z: vec index p = ii + jj*bi
+    let p = bi * bj;
+    let mut mm = [[0.0f64; 4]; 4];
+    let mut rr = [0.0f64; 4];
+    for jj in 0..bj {
+        for ii in 0..bi {
+            let row = ii + jj * bi;
+            rr[row] = s[ii][jj];
+            for qj in 0..bj {
+                for qi in 0..bi {
+                    let col = qi + qj * bi;
+                    let lv = l.at(i0 + ii, i0 + qi);
+                    let rv = r.at(j0 + qj, j0 + jj);
+                    let v = match kind {
+                        Kind::Sylvester => {
+                            (if qj == jj { lv } else { 0.0 }) + (if qi == ii { rv } else { 0.0 })
+                        }
+                        Kind::Stein => lv * rv - if row == col { 1.0 } else { 0.0 },
+                    };
+                    mm[row][col] = v;
+                }
+            }
+        }
+    }
+    if !small_solve(p, &mut mm, &mut rr, smin) {
+        return Err(ControlError::SingularEquation {
+            equation: match kind {
+                Kind::Sylvester => "Sylvester/Lyapunov",
+                Kind::Stein => "Stein (discrete Lyapunov)",
+            },
+            block: (i0, j0),
+        });
+    }
+    for jj in 0..bj {
+        for ii in 0..bi {
+            y.set(i0 + ii, j0 + jj, rr[ii + jj * bi]);
+        }
+    }
+    if kind == Kind::Stein {
+        for ii in 0..bi {
+            for jj in 0..bj {
+                let mut acc = 0.0;
+                for q in 0..bj {
+                    acc += y.at(i0 + ii, j0 + q) * r.at(j0 + q, j0 + jj);
+                }
+                g.set(i0 + ii, jj, acc);
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_square(name: &'static str, a: MatRef<'_, f64>) -> Result<(), ControlError> {
