@@ -9,7 +9,9 @@
 //! * where an analytic solution is known, the forward error must lie within κ·c·n·ε (κ the
 //!   solver's condition estimate);
 //! * of SciPy's known failures, at least three must be solved to 6 digits: 6 correct digits of X
-//!   (forward error ≤ 1e-6 against the analytic X) or 6 residual digits.
+//!   (forward error ≤ 1e-6 against the analytic X) or 6 residual digits;
+//! * the refusals (CAREX 11 by design; CAREX 6 and 20 as measured, explained in BENCHMARKS.md)
+//!   are asserted to be exactly the recorded errors, so that a change shows up here.
 //!
 //! Run with `--nocapture` to print the table (copied into src/control/BENCHMARKS.md).
 #![allow(non_snake_case)]
@@ -64,6 +66,14 @@ fn run_one(p: &Problem, discrete: bool) -> (Row, Result<RiccatiSolution, Control
         require_psd_q: p.q_psd,
         ..Default::default()
     };
+    run_with(p, discrete, &s)
+}
+
+fn run_with(
+    p: &Problem,
+    discrete: bool,
+    s: &RiccatiSettings,
+) -> (Row, Result<RiccatiSolution, ControlError>) {
     let solve = if discrete { solve_dare } else { solve_care };
     let r = solve(
         p.a.as_ref(),
@@ -71,7 +81,7 @@ fn run_one(p: &Problem, discrete: bool) -> (Row, Result<RiccatiSolution, Control
         p.q.as_ref(),
         p.r.as_ref(),
         None,
-        &s,
+        s,
     );
     let mut row = Row {
         id: p.id.clone(),
@@ -151,23 +161,67 @@ fn carex_collection() {
     let mut rows = Vec::new();
     let mut failures = Vec::new();
     for k in 1..=CAREX_COUNT {
-        let Some(p) = carex(k) else {
-            rows.push(Row {
-                id: format!("CAREX {k}"),
-                n: 0,
-                m: 0,
-                digits: None,
-                rel: None,
-                scipy: None,
-                fwd: None,
-                exact_digits: None,
-                six_digits: false,
-                verdict: "not generated (needs BB01AD data file)".into(),
-            });
-            continue;
+        // every case is generated; CAREX 6 and 20 from BB01AD's data files
+        let p = match carex(k) {
+            Ok(Some(p)) => p,
+            Ok(None) => panic!("CAREX {k} not generated"),
+            Err(e) => panic!("CAREX {k}: {e}"),
         };
-        let (row, r) = run_one(&p, false);
-        if k == 11 {
+        let (mut row, r) = run_one(&p, false);
+        if k == 6 {
+            // BB01AD 1.6 (J-100 jet engine). With the default settings the solve is refused: the
+            // condition estimate's real Schur form of A − BK (nalgebra, tolerance ε) does not
+            // converge. Recorded as measured, not worked around; see BENCHMARKS.md.
+            assert!(
+                matches!(
+                    r,
+                    Err(ControlError::NoConvergence {
+                        stage: "real Schur form"
+                    })
+                ),
+                "CAREX 6: {:?} (the refusal changed: update BENCHMARKS.md)",
+                r.as_ref().err()
+            );
+            row.verdict = "refused: NoConvergence, real Schur form of A − BK (see note)".into();
+            rows.push(row);
+            // The same problem without the estimate must meet the ordinary criteria (relative
+            // residual ≤ c·n·ε and SciPy's 6 digits): the refusal is the estimator's, not X's.
+            let s = RiccatiSettings {
+                require_psd_q: p.q_psd,
+                estimate_condition: false,
+                ..Default::default()
+            };
+            let (mut row, _) = run_with(&p, false, &s);
+            if row.verdict == "FAIL" || row.verdict.starts_with("error") {
+                failures.push(format!("{} without the estimate: {}", row.id, row.verdict));
+            }
+            row.id = "CAREX 6, `estimate_condition: false`".into();
+            rows.push(row);
+            continue;
+        } else if k == 20 {
+            // BB01AD 4.4 (rotating axle, n = 421; SciPy: known failure). Refused: a closed-loop
+            // eigenvalue (≈ −0.016 ± 18081i, the open loop's lightly damped mode, left nearly
+            // untouched) is within the dichotomy threshold 2n·ε·‖H‖_F ≈ 0.16 (‖A‖_F ≈ 6e11), and
+            // the PBH diagnosis then reports a mode with Re λ < 0 as "not stabilisable" (its
+            // margin √ε·‖A‖_F ≈ 9e3 admits it). A is Hurwitz, so (A, B) *is* stabilisable: the
+            // diagnosis is wrong, the refusal is not. Asserted as measured; see BENCHMARKS.md.
+            let max_re =
+                p.a.eigenvalues()
+                    .expect("eigenvalues of A")
+                    .iter()
+                    .map(|z| z.re)
+                    .fold(f64::NEG_INFINITY, f64::max);
+            assert!(
+                max_re < 0.0,
+                "CAREX 20: A is not Hurwitz (max Re λ = {max_re})"
+            );
+            assert!(
+                matches!(r, Err(ControlError::NotStabilisable { re, .. }) if re < 0.0),
+                "CAREX 20: {:?} (the refusal changed: update BENCHMARKS.md)",
+                r.as_ref().err()
+            );
+            row.verdict = "refused: NotStabilisable, spurious (see note)".into();
+        } else if k == 11 {
             // BB01AD 2.5 with SciPy's ε = 0: the unique symmetric solution X = [[2, 1], [1, 1]]
             // gives A − GX = [[0, −1], [1, 0]] (eigenvalues ±i): no stabilising solution exists,
             // and the Hamiltonian has a double eigenvalue pair ±i. Refusing is the right answer.
