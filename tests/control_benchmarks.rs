@@ -168,43 +168,12 @@ fn carex_collection() {
             Err(e) => panic!("CAREX {k}: {e}"),
         };
         let (mut row, r) = run_one(&p, false);
-        if k == 6 {
-            // BB01AD 1.6 (J-100 jet engine). With the default settings the solve is refused: the
-            // condition estimate's real Schur form of A − BK (nalgebra, tolerance ε) does not
-            // converge. Recorded as measured, not worked around; see BENCHMARKS.md.
-            assert!(
-                matches!(
-                    r,
-                    Err(ControlError::NoConvergence {
-                        stage: "real Schur form"
-                    })
-                ),
-                "CAREX 6: {:?} (the refusal changed: update BENCHMARKS.md)",
-                r.as_ref().err()
-            );
-            row.verdict = "refused: NoConvergence, real Schur form of A − BK (see note)".into();
-            rows.push(row);
-            // The same problem without the estimate must meet the ordinary criteria (relative
-            // residual ≤ c·n·ε and SciPy's 6 digits): the refusal is the estimator's, not X's.
-            let s = RiccatiSettings {
-                require_psd_q: p.q_psd,
-                estimate_condition: false,
-                ..Default::default()
-            };
-            let (mut row, _) = run_with(&p, false, &s);
-            if row.verdict == "FAIL" || row.verdict.starts_with("error") {
-                failures.push(format!("{} without the estimate: {}", row.id, row.verdict));
-            }
-            row.id = "CAREX 6, `estimate_condition: false`".into();
-            rows.push(row);
-            continue;
-        } else if k == 20 {
-            // BB01AD 4.4 (rotating axle, n = 421; SciPy: known failure). Refused: a closed-loop
-            // eigenvalue (≈ −0.016 ± 18081i, the open loop's lightly damped mode, left nearly
-            // untouched) is within the dichotomy threshold 2n·ε·‖H‖_F ≈ 0.16 (‖A‖_F ≈ 6e11), and
-            // the PBH diagnosis then reports a mode with Re λ < 0 as "not stabilisable" (its
-            // margin √ε·‖A‖_F ≈ 9e3 admits it). A is Hurwitz, so (A, B) *is* stabilisable: the
-            // diagnosis is wrong, the refusal is not. Asserted as measured; see BENCHMARKS.md.
+        if k == 20 {
+            // BB01AD 4.4 (rotating axle, n = 421; SciPy: known failure). Refused. A is Hurwitz,
+            // but ‖A‖_F ≈ 6e11, so the rounding accuracy of its eigenvalues is 2n·ε·‖A‖_F ≈ 0.11:
+            // the lightly damped mode λ ≈ −0.034 ± 42749i is on the imaginary axis to working
+            // precision, and B does not reach it (σ_min([A − λI, B]) ≈ 5e-8, relative 1e-19). The
+            // PBH diagnosis names that mode; the reported margin must cover its real part.
             let max_re =
                 p.a.eigenvalues()
                     .expect("eigenvalues of A")
@@ -216,11 +185,13 @@ fn carex_collection() {
                 "CAREX 20: A is not Hurwitz (max Re λ = {max_re})"
             );
             assert!(
-                matches!(r, Err(ControlError::NotStabilisable { re, .. }) if re < 0.0),
+                matches!(r, Err(ControlError::NotStabilisable { re, margin, .. }) if re < 0.0 && re >= -margin),
                 "CAREX 20: {:?} (the refusal changed: update BENCHMARKS.md)",
                 r.as_ref().err()
             );
-            row.verdict = "refused: NotStabilisable, spurious (see note)".into();
+            row.verdict =
+                "refused: NotStabilisable — a mode on the axis to working precision (see note)"
+                    .into();
         } else if k == 11 {
             // BB01AD 2.5 with SciPy's ε = 0: the unique symmetric solution X = [[2, 1], [1, 1]]
             // gives A − GX = [[0, −1], [1, 0]] (eigenvalues ±i): no stabilising solution exists,

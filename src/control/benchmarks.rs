@@ -201,7 +201,7 @@ pub fn carex(k: usize) -> Result<Option<Problem>, DataFileError> {
             );
             prob(
                 id,
-                "chemical plant (Patnaik et al. 1980)",
+                "binary distillation column (Bhattacharyya et al. 1983)",
                 a,
                 b,
                 q,
@@ -237,7 +237,7 @@ pub fn carex(k: usize) -> Result<Option<Problem>, DataFileError> {
             );
             prob(
                 id,
-                "distillation column (Davison & Wang 1974)",
+                "tubular ammonia reactor (Patnaik et al. 1980)",
                 a,
                 b,
                 eye(9),

@@ -57,11 +57,19 @@ impl RealSchur {
             });
         }
         let nm = nalgebra::DMatrix::from_fn(n, n, |i, j| m[(i, j)]);
-        let schur = nalgebra::linalg::Schur::try_new(nm, f64::EPSILON, 100 * n.max(10)).ok_or(
-            ControlError::NoConvergence {
+        // nalgebra deflates when |h₍ₖ₊₁,ₖ₎| ≤ tol·(|hₖₖ| + |h₍ₖ₊₁,ₖ₊₁₎|). At tol = ε the QR sweeps can
+        // stall on matrices whose entries span many orders of magnitude (measured: the closed
+        // loop of CAREX 6, the J-100 jet engine, never deflates at ε but does at 4ε). Deflating at
+        // 4ε or 16ε perturbs the matrix by that multiple of ε relative to its neighbouring
+        // diagonal, still rounding level, so those are tried before giving up.
+        let schur = [1.0, 4.0, 16.0]
+            .iter()
+            .find_map(|&c| {
+                nalgebra::linalg::Schur::try_new(nm.clone(), c * f64::EPSILON, 100 * n.max(10))
+            })
+            .ok_or(ControlError::NoConvergence {
                 stage: "real Schur form",
-            },
-        )?;
+            })?;
         let (q, tt) = schur.unpack();
         let u = Mat::from_fn(n, n, |i, j| q[(i, j)]);
         let mut t = Mat::from_fn(n, n, |i, j| tt[(i, j)]);

@@ -125,7 +125,6 @@
 //! [`benchmarks`] (CAREX/DAREX generators and seeded random systems).
 
 pub mod benchmarks;
-mod bunch_kaufman;
 pub mod covariance;
 pub mod discretize;
 pub mod error;

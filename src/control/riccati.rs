@@ -404,13 +404,6 @@ fn lblt_inverse_logdet(w: MatRef<'_, f64>) -> Option<(Mat<f64>, f64)> {
 
 // ---------------------------------------------------------------------------------------------
 // matrix sign function on W = J·H (symmetric for Hamiltonian H)
-
-/// Orders of J·H up to which the sign iteration inverts with [`super::bunch_kaufman`] rather
-/// than faer's blocked LBLᵀ. Measured (random systems, m = n/6, whole solve without the
-/// estimate): n = 17 10–25 % faster, n = 50 2× faster, n = 100 25 % faster, n = 200 the same —
-/// above it the unblocked loops lose to faer's cache blocking.
-const SMALL_ORDER: usize = 256;
-
 /// Newton iteration for sign(H) carried out on W = J H (Byers 1987): W ← (W/c + c·J W⁻¹ J)/2,
 /// c = |det W|^{1/2n} (determinant scaling, Byers 1987; Kenney & Laub 1991) until the relative
 /// change is small. Returns sign(H) = −J W and the number of iterations.
@@ -426,7 +419,6 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
         .collect();
     drop(w0);
     let mut v = vec![0.0; nn * nn];
-    let mut bk = super::bunch_kaufman::Workspace::default();
     let mut scaling = true;
     let mut prev_rel = f64::INFINITY;
     let tol = 10.0 * nn as f64 * f64::EPSILON;
@@ -439,21 +431,16 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
     for k in 0..max_iter {
         iters = k + 1;
         // V = W⁻¹ and log|det W|; W is symmetric: LBLᵀ below order 512, LU (parallel) above
-        let logdet = if nn <= SMALL_ORDER {
-            super::bunch_kaufman::inverse_logdet(&w, nn, &mut bk, &mut v).ok_or_else(singular)?
+        let wm = MatRef::from_column_major_slice(&w, nn, nn);
+        let inv = if nn < 512 {
+            lblt_inverse_logdet(wm)
         } else {
-            let wm = MatRef::from_column_major_slice(&w, nn, nn);
-            let inv = if nn < 512 {
-                lblt_inverse_logdet(wm)
-            } else {
-                lu_inverse_logdet(wm, par)
-            };
-            let (vm, logdet) = inv.ok_or_else(singular)?;
-            for j in 0..nn {
-                v[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
-            }
-            logdet
+            lu_inverse_logdet(wm, par)
         };
+        let (vm, logdet) = inv.ok_or_else(singular)?;
+        for j in 0..nn {
+            v[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
+        }
         let c = if scaling {
             (logdet / nn as f64).exp()
         } else {
@@ -609,7 +596,11 @@ fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Optio
     let ev = a.eigenvalues().ok()?;
     let na = fro(a);
     let nab = (na * na + fro(b).powi(2)).sqrt();
-    let margin = f64::EPSILON.sqrt() * na.max(1.0);
+    // a mode counts as not stable when it is not clearly left of the axis (inside the unit
+    // circle): within the rounding accuracy 2n·ε·‖A‖_F of A's eigenvalues, the same form as the
+    // dichotomy threshold. (A √ε margin flagged every mode of CAREX 20, ‖A‖_F ≈ 6e11, as
+    // unstable and then named a stable one "not stabilisable".)
+    let margin = 2.0 * n as f64 * f64::EPSILON * na.max(if discrete { 1.0 } else { 0.0 });
     let threshold = f64::EPSILON.sqrt() * nab.max(f64::MIN_POSITIVE);
     let mut worst: Option<(f64, f64, f64)> = None;
     for z in ev {
@@ -647,6 +638,7 @@ fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Optio
         im_abs: im.abs(),
         sigma_min,
         threshold,
+        margin,
         discrete,
     })
 }
