@@ -36,6 +36,10 @@
 //!    (Roberts 1971; Denman & Beavers 1976) by Newton's iteration with determinant scaling
 //!    (Byers 1987; Kenney & Laub 1995, "The matrix sign function", IEEE TAC 40(8)), carried out on
 //!    the symmetric matrix W = J·H so that the Hamiltonian structure is preserved (Byers 1987).
+//!    For J·H of order ≤ 64 the last steps, once the relative change is below 10⁻² and
+//!    ‖I − S²‖_F ≤ 1/4 is verified, are inverse-free Newton–Schulz steps S ← S(3I − S²)/2
+//!    (Kenney & Laub 1991; Higham, *Functions of Matrices*, 2008, §5.3): two products instead of
+//!    an inversion.
 //!    For the DARE, the symplectic pencil (L, M) = ([Ã 0; −Q̃ I], [I G; 0 Ãᵀ]) is mapped by the
 //!    Cayley transform H_c = (L + M)⁻¹(L − M), which sends the unit disc to the left half plane
 //!    (Gardiner & Laub 1986, "A generalization of the matrix-sign-function solution for algebraic

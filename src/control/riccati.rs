@@ -420,6 +420,11 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
     drop(w0);
     let mut v = vec![0.0; nn * nn];
     let mut scaling = true;
+    let mut schulz = false;
+    // the products cost 4N³ flops against about N³ for a symmetric inversion: worth it only
+    // where the inversion's overhead, not its flops, dominates (order of J·H up to 64)
+    let mut schulz_allowed = nn <= SCHULZ_MAX_ORDER;
+    let (mut pj, mut m1) = (Mat::<f64>::zeros(nn, nn), Mat::<f64>::zeros(nn, nn));
     let mut prev_rel = f64::INFINITY;
     let tol = 10.0 * nn as f64 * f64::EPSILON;
     let mut converged = false;
@@ -430,40 +435,49 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
     };
     for k in 0..max_iter {
         iters = k + 1;
-        // V = W⁻¹ and log|det W|; W is symmetric: LBLᵀ below order 512, LU (parallel) above
-        let wm = MatRef::from_column_major_slice(&w, nn, nn);
-        let inv = if nn < 512 {
-            lblt_inverse_logdet(wm)
-        } else {
-            lu_inverse_logdet(wm, par)
-        };
-        let (vm, logdet) = inv.ok_or_else(singular)?;
-        for j in 0..nn {
-            v[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
+        // Newton–Schulz step S ← S(3I − S²)/2 on W = J·S: W ← (3W − (WJ)(WJ)W)/2, two products
+        // instead of an inversion, taken only when (WJ)² = J⁻¹S²J shows ‖I − S²‖_F ≤ 1/4 (then
+        // it converges, quadratically); otherwise the Newton step, and no more tries
+        if schulz && !newton_schulz_step(&w, &mut v, &mut pj, &mut m1, nn, par) {
+            schulz = false;
+            schulz_allowed = false;
         }
-        let c = if scaling {
-            (logdet / nn as f64).exp()
-        } else {
-            1.0
-        };
-        // W_new = (W/c + c·J V J)/2 with J V J = [−V22, V21; V12, −V11], written into V's
-        // buffer column by column (column j of J V J reads column j ± h of V, so the columns are
-        // processed in pairs (j, j + h)), symmetrised below
-        // (the arithmetic is exactly that of 0.5·(w/c + c·x) entry by entry)
-        for j in 0..h {
-            let (lo, hi) = v.split_at_mut((j + h) * nn);
-            let vj = &mut lo[j * nn..(j + 1) * nn];
-            let vjh = &mut hi[..nn];
-            let wj = &w[j * nn..(j + 1) * nn];
-            let wjh = &w[(j + h) * nn..(j + h + 1) * nn];
-            for i in 0..h {
-                // column j:   rows i: −V[i+h, j+h],  rows i+h: V[i, j+h]
-                // column j+h: rows i:  V[i+h, j],    rows i+h: −V[i, j]
-                let (a, b, cc, d) = (vj[i], vj[i + h], vjh[i], vjh[i + h]);
-                vj[i] = 0.5 * (wj[i] / c + c * -d);
-                vj[i + h] = 0.5 * (wj[i + h] / c + c * cc);
-                vjh[i] = 0.5 * (wjh[i] / c + c * b);
-                vjh[i + h] = 0.5 * (wjh[i + h] / c + c * -a);
+        if !schulz {
+            // V = W⁻¹ and log|det W|; W is symmetric: LBLᵀ below order 512, LU (parallel) above
+            let wm = MatRef::from_column_major_slice(&w, nn, nn);
+            let inv = if nn < 512 {
+                lblt_inverse_logdet(wm)
+            } else {
+                lu_inverse_logdet(wm, par)
+            };
+            let (vm, logdet) = inv.ok_or_else(singular)?;
+            for j in 0..nn {
+                v[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
+            }
+            let c = if scaling {
+                (logdet / nn as f64).exp()
+            } else {
+                1.0
+            };
+            // W_new = (W/c + c·J V J)/2 with J V J = [−V22, V21; V12, −V11], written into V's
+            // buffer column by column (column j of J V J reads column j ± h of V, so the columns are
+            // processed in pairs (j, j + h)), symmetrised below
+            // (the arithmetic is exactly that of 0.5·(w/c + c·x) entry by entry)
+            for j in 0..h {
+                let (lo, hi) = v.split_at_mut((j + h) * nn);
+                let vj = &mut lo[j * nn..(j + 1) * nn];
+                let vjh = &mut hi[..nn];
+                let wj = &w[j * nn..(j + 1) * nn];
+                let wjh = &w[(j + h) * nn..(j + h + 1) * nn];
+                for i in 0..h {
+                    // column j:   rows i: −V[i+h, j+h],  rows i+h: V[i, j+h]
+                    // column j+h: rows i:  V[i+h, j],    rows i+h: −V[i, j]
+                    let (a, b, cc, d) = (vj[i], vj[i + h], vjh[i], vjh[i + h]);
+                    vj[i] = 0.5 * (wj[i] / c + c * -d);
+                    vj[i + h] = 0.5 * (wj[i + h] / c + c * cc);
+                    vjh[i] = 0.5 * (wjh[i] / c + c * b);
+                    vjh[i + h] = 0.5 * (wjh[i + h] / c + c * -a);
+                }
             }
         }
         // symmetrise, and the entrywise 1-norms of W_new and of W_new − W
@@ -489,6 +503,9 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
         if rel < 1e-2 {
             scaling = false;
         }
+        if rel < SCHULZ_SWITCH && schulz_allowed {
+            schulz = true;
+        }
         if rel <= tol || (rel < 1e-9 && rel > 0.5 * prev_rel) {
             converged = true;
             break;
@@ -509,6 +526,75 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
         }
     });
     Ok((s, iters))
+}
+
+/// Relative change of the sign iteration below which Newton–Schulz steps are tried (the
+/// threshold at which determinant scaling stops). Both iterations converge quadratically to the
+/// same limit; Newton–Schulz converges when ‖I − S²‖ < 1 (Kenney & Laub 1991; Higham,
+/// *Functions of Matrices*, §5.3). A small relative change alone does not show that: CAREX 20's
+/// Newton iterate changed by 7e-4 per step while Newton–Schulz diverged from it. So each step
+/// checks ‖(WJ)² − I‖_F ≤ 1/4 first, and one failed check returns to Newton for good.
+const SCHULZ_SWITCH: f64 = 1e-2;
+
+/// Largest order of J·H for Newton–Schulz steps (see the sign iteration).
+const SCHULZ_MAX_ORDER: usize = 64;
+
+/// One Newton–Schulz step on W = J·S (see the sign iteration): V = (3W − (WJ)(WJ)W)/2, with
+/// (WJ) = [−W₁₂ W₁₁; −W₂₂ W₂₁] by columns (J = [0 I; −I 0]). Returns false, leaving V
+/// unspecified, when ‖(WJ)² − I‖_F > 1/4 (the step might not converge).
+fn newton_schulz_step(
+    w: &[f64],
+    v: &mut [f64],
+    pj: &mut Mat<f64>,
+    m1: &mut Mat<f64>,
+    nn: usize,
+    par: faer::Par,
+) -> bool {
+    let h = nn / 2;
+    let wm = MatRef::from_column_major_slice(w, nn, nn);
+    for j in 0..nn {
+        for i in 0..nn {
+            pj[(i, j)] = if j < h {
+                -wm[(i, j + h)]
+            } else {
+                wm[(i, j - h)]
+            };
+        }
+    }
+    faer::linalg::matmul::matmul(
+        m1.as_mut(),
+        faer::Accum::Replace,
+        pj.as_ref(),
+        pj.as_ref(),
+        1.0,
+        par,
+    );
+    let mut dist = 0.0;
+    for j in 0..nn {
+        for i in 0..nn {
+            let d = m1[(i, j)] - if i == j { 1.0 } else { 0.0 };
+            dist += d * d;
+        }
+    }
+    // (a NaN distance fails this test too)
+    if dist.is_nan() || dist.sqrt() > 0.25 {
+        return false;
+    }
+    let mut out = faer::MatMut::from_column_major_slice_mut(v, nn, nn);
+    faer::linalg::matmul::matmul(
+        out.as_mut(),
+        faer::Accum::Replace,
+        m1.as_ref(),
+        wm,
+        -0.5,
+        par,
+    );
+    for j in 0..nn {
+        for i in 0..nn {
+            out[(i, j)] += 1.5 * wm[(i, j)];
+        }
+    }
+    true
 }
 
 /// Solve [S12; S22 + I] X = −[S11 + I; S21] in the least-squares sense (the stable invariant
@@ -588,8 +674,9 @@ fn dare_residual(d: &Data, x: MatRef<'_, f64>) -> Result<DareResidual, ControlEr
 // ---------------------------------------------------------------------------------------------
 // diagnosis
 
-/// PBH rank test: for every eigenvalue λ of A outside the open stability region (with a margin
-/// √ε·max(1, ‖A‖_F)), σ_min([A − λI, B]) ≤ √ε·‖[A, B]‖_F means λ is uncontrollable.
+/// PBH rank test: for every eigenvalue λ of A not clearly inside the stability region (margin
+/// 2n·ε·‖A‖_F, discrete 2n·ε·max(1, ‖A‖_F)), σ_min([A − λI, B]) ≤ √ε·‖[A, B]‖_F means λ is
+/// uncontrollable.
 fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Option<ControlError> {
     let n = a.nrows();
     let m = b.ncols();
@@ -951,8 +1038,8 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             sign_iterations: iters,
             scaling: sc,
             method: "CARE: Hamiltonian matrix sign function (Newton on J·H, determinant scaling; \
-                     Byers 1987, Kenney & Laub 1995) + Newton–Kleinman refinement (Kleinman 1968), \
-                     Bartels–Stewart Lyapunov solves"
+                     Byers 1987, Kenney & Laub 1995; final Newton–Schulz steps at small order) + \
+                     Newton–Kleinman refinement (Kleinman 1968), Bartels–Stewart Lyapunov solves"
                 .to_string(),
         },
     })
@@ -1236,8 +1323,9 @@ fn dare_core(
             sign_iterations: iters,
             scaling: sc,
             method: "DARE: Cayley transform of the symplectic pencil, matrix sign function \
-                     (Newton on J·Hc, determinant scaling; Gardiner & Laub 1986) + Newton/Hewer \
-                     refinement (Hewer 1971), Bartels–Stewart Stein solves"
+                     (Newton on J·Hc, determinant scaling; Gardiner & Laub 1986; final \
+                     Newton–Schulz steps at small order) + Newton/Hewer refinement (Hewer 1971), \
+                     Bartels–Stewart Stein solves"
                 .to_string(),
         },
     })
