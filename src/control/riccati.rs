@@ -1366,3 +1366,56 @@ pub fn dare_relative_residual(
     check_shape("X", x, p.n, p.n)?;
     Ok(dare_residual(&p.d, x)?.rel)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// W = J·S for S = [I 0; 0 −I] (a sign: S² = I): the Newton–Schulz step accepts it and
+    /// returns it unchanged; for S = 2·[I 0; 0 −I] (‖I − S²‖_F = 3√(2h)) it refuses.
+    #[test]
+    fn newton_schulz_step_is_taken_only_near_convergence() {
+        let h = 3;
+        let nn = 2 * h;
+        // J = [0 I; −I 0]; J·S for S = s·diag(I, −I) is [0 −sI; −sI 0]
+        let w_of = |s: f64| {
+            let mut w = vec![0.0; nn * nn];
+            for i in 0..h {
+                w[i + (i + h) * nn] = -s;
+                w[(i + h) + i * nn] = -s;
+            }
+            w
+        };
+        let (mut pj, mut m1) = (Mat::<f64>::zeros(nn, nn), Mat::<f64>::zeros(nn, nn));
+        let mut v = vec![f64::NAN; nn * nn];
+        let w = w_of(1.0);
+        assert!(newton_schulz_step(
+            &w,
+            &mut v,
+            &mut pj,
+            &mut m1,
+            nn,
+            faer::Par::Seq
+        ));
+        assert_eq!(v, w, "a converged sign is a fixed point");
+        let w = w_of(2.0);
+        assert!(!newton_schulz_step(
+            &w,
+            &mut v,
+            &mut pj,
+            &mut m1,
+            nn,
+            faer::Par::Seq
+        ));
+        let mut w = w_of(1.0);
+        w[0] = f64::NAN;
+        assert!(!newton_schulz_step(
+            &w,
+            &mut v,
+            &mut pj,
+            &mut m1,
+            nn,
+            faer::Par::Seq
+        ));
+    }
+}
