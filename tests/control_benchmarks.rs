@@ -169,11 +169,11 @@ fn carex_collection() {
         };
         let (mut row, r) = run_one(&p, false);
         if k == 20 {
-            // BB01AD 4.4 (rotating axle, n = 421; SciPy: known failure). Refused. A is Hurwitz,
-            // but ‖A‖_F ≈ 6e11, so the rounding accuracy of its eigenvalues is 2n·ε·‖A‖_F ≈ 0.11:
-            // the lightly damped mode λ ≈ −0.034 ± 42749i is on the imaginary axis to working
-            // precision, and B does not reach it (σ_min([A − λI, B]) ≈ 5e-8, relative 1e-19). The
-            // PBH diagnosis names that mode; the reported margin must cover its real part.
+            // BB01AD 4.4 (rotating axle, n = 421; SciPy: known failure). Refused. A is Hurwitz by
+            // its computed eigenvalues, but ‖A‖_F ≈ 6e11: to their accuracy 2n·ε·‖A‖_F·κ(λ) the
+            // lightly damped mode λ ≈ −0.034 ± 42749i is on the imaginary axis, and B does not
+            // reach it (σ_min([A − λI, B]) ≈ 5e-8, relative 1e-19). The PBH diagnosis names that
+            // mode; the reported margin must cover its real part.
             let max_re =
                 p.a.eigenvalues()
                     .expect("eigenvalues of A")

@@ -68,7 +68,7 @@ pub enum ControlError {
         tolerance: f64,
     },
     /// (A, B) has an uncontrollable mode that is not stable.
-    #[error("(A, B) is not stabilisable: mode λ = {re} {sign} {im_abs}i is uncontrollable (PBH rank test: σ_min([A − λI, B]) = {sigma_min:e} ≤ {threshold:e}){}", if *.discrete { format!(" and |λ| ≥ 1 − {:e}", .margin) } else { format!(" and Re λ ≥ −{:e}", .margin) })]
+    #[error("(A, B) is not stabilisable: mode λ = {re} {sign} {im_abs}i is uncontrollable (PBH rank test: σ_min([A − λI, B]) = {sigma_min:e} ≤ {threshold:e}){}", if *.discrete { format!(" and is not stable to the accuracy of its computed value (|λ| ≥ 1 − {:e})", .margin) } else { format!(" and is not stable to the accuracy of its computed value (Re λ ≥ −{:e})", .margin) })]
     NotStabilisable {
         /// Real part of the mode.
         re: f64,
@@ -82,8 +82,8 @@ pub enum ControlError {
         sigma_min: f64,
         /// Rank threshold √ε·‖[A, B]‖_F.
         threshold: f64,
-        /// Stability margin 2n·ε·‖A‖_F (continuous) or 2n·ε·max(‖A‖_F, 1) (discrete): modes
-        /// closer than this to the boundary count as not stable.
+        /// Accuracy of the computed λ, 2n·ε·‖A‖_F·κ(λ) capped at √ε·max(‖A‖_F, 1) (discrete
+        /// with max(‖A‖_F, 1)): a mode closer than this to the boundary counts as not stable.
         margin: f64,
         /// Discrete-time problem (stability region is the unit disc).
         discrete: bool,

@@ -57,11 +57,13 @@ impl RealSchur {
             });
         }
         let nm = nalgebra::DMatrix::from_fn(n, n, |i, j| m[(i, j)]);
-        // nalgebra deflates when |h₍ₖ₊₁,ₖ₎| ≤ tol·(|hₖₖ| + |h₍ₖ₊₁,ₖ₊₁₎|). At tol = ε the QR sweeps can
-        // stall on matrices whose entries span many orders of magnitude (measured: the closed
-        // loop of CAREX 6, the J-100 jet engine, never deflates at ε but does at 4ε). Deflating at
-        // 4ε or 16ε perturbs the matrix by that multiple of ε relative to its neighbouring
-        // diagonal, still rounding level, so those are tried before giving up.
+        // nalgebra deflates when |h₍ₖ₊₁,ₖ₎| ≤ tol·(|hₖₖ| + |h₍ₖ₊₁,ₖ₊₁₎|) or ≤ tol² (absolute). At
+        // tol = ε the QR sweeps can stall on matrices whose entries span many orders of magnitude
+        // (measured: the closed loop of CAREX 6, the J-100 jet engine, never deflates at ε but
+        // does at 4ε). Deflating at 4ε or 16ε perturbs the matrix by that multiple of ε relative
+        // to its neighbouring diagonal (the absolute floor grows 16× or 256× from ε² ≈ 5e-32),
+        // still rounding level, so those are tried before giving up; a failure costs up to
+        // three times the sweeps.
         let schur = [1.0, 4.0, 16.0]
             .iter()
             .find_map(|&c| {
@@ -171,6 +173,8 @@ impl Dense {
 fn small_solve(p: usize, m: &mut [[f64; 4]; 4], r: &mut [f64; 4], smin: f64) -> bool {
     // the order as a constant, so that the loops below unroll (the same arithmetic in the same
     // order for every order)
+    // the callers form 1×2, 2×1 and 2×2 block systems (p = 2 or 4; 1×1 blocks are scalars)
+    debug_assert!((2..=4).contains(&p), "small_solve: order {p}");
     match p {
         2 => small_solve_n::<2>(m, r, smin),
         3 => small_solve_n::<3>(m, r, smin),

@@ -4,7 +4,7 @@
 
 use super::error::{check_finite, check_shape, ControlError};
 use super::lyapunov::LyapunovOperator;
-use faer::linalg::solvers::{Solve, SolveLstsq};
+use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};
 use faer::{c64, Mat, MatRef, Side};
 
 /// Knobs of the Riccati solvers. Every field has a documented default.
@@ -372,7 +372,6 @@ fn lu_inverse_logdet(w: MatRef<'_, f64>, par: faer::Par) -> Option<(Mat<f64>, f6
 /// Inverse of a symmetric matrix by Bunch–Kaufman LBLᵀ and log|det| (det W = det B). Much
 /// faster than LU for small orders (measured 12 µs vs 88 µs at order 34).
 fn lblt_inverse_logdet(w: MatRef<'_, f64>) -> Option<(Mat<f64>, f64)> {
-    use faer::linalg::solvers::DenseSolveCore;
     let n = w.nrows();
     let f = w.lblt(Side::Lower);
     let d = f.B_diag();
@@ -404,9 +403,12 @@ fn lblt_inverse_logdet(w: MatRef<'_, f64>) -> Option<(Mat<f64>, f64)> {
 
 // ---------------------------------------------------------------------------------------------
 // matrix sign function on W = J·H (symmetric for Hamiltonian H)
+
 /// Newton iteration for sign(H) carried out on W = J H (Byers 1987): W ← (W/c + c·J W⁻¹ J)/2,
 /// c = |det W|^{1/2n} (determinant scaling, Byers 1987; Kenney & Laub 1991) until the relative
-/// change is small. Returns sign(H) = −J W and the number of iterations.
+/// change is small; at order ≤ [`SCHULZ_MAX_ORDER`] the last steps are guarded Newton–Schulz
+/// steps ([`newton_schulz_step`]). Returns sign(H) = −J W and the number of iterations (both
+/// kinds).
 ///
 /// The iterate lives in one contiguous column-major buffer, updated, symmetrised and measured in
 /// one pass per iteration.
@@ -674,23 +676,39 @@ fn dare_residual(d: &Data, x: MatRef<'_, f64>) -> Result<DareResidual, ControlEr
 // ---------------------------------------------------------------------------------------------
 // diagnosis
 
-/// PBH rank test: for every eigenvalue λ of A not clearly inside the stability region (margin
-/// 2n·ε·‖A‖_F, discrete 2n·ε·max(1, ‖A‖_F)), σ_min([A − λI, B]) ≤ √ε·‖[A, B]‖_F means λ is
-/// uncontrollable.
+/// PBH rank test: for every eigenvalue λ of A not clearly inside the stability region,
+/// σ_min([A − λI, B]) ≤ √ε·‖[A, B]‖_F means λ is uncontrollable.
+///
+/// "Clearly inside" allows for the accuracy of the computed λ: to first order a backward error
+/// E moves a simple eigenvalue by at most κ(λ)·‖E‖₂, κ(λ) = ‖x‖‖y‖/|yᴴx| with x, y its right and
+/// left eigenvectors (Golub & Van Loan, *Matrix Computations*, 4th ed., §7.2.2), and the
+/// eigenvalue routine's backward error is a small multiple of n·ε·‖A‖. So the margin of each
+/// mode is 2n·ε·‖A‖_F·κ(λ) (discrete: with max(‖A‖_F, 1)), capped at √ε·max(‖A‖_F, 1), the
+/// accuracy of a defective eigenvalue of a 2×2 Jordan block. (One margin √ε·‖A‖_F for all
+/// modes examined — and, through a large ‖[A, B]‖, flagged — clearly stable modes of CAREX 20,
+/// ‖A‖_F ≈ 6e11; the rounding level 2n·ε·‖A‖_F alone missed ill-conditioned uncontrollable
+/// modes on the axis, κ ≈ 1e4, which compute at Re λ ≈ −1e-9.)
 fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Option<ControlError> {
     let n = a.nrows();
     let m = b.ncols();
-    let ev = a.eigenvalues().ok()?;
+    let evd = a.eigen().ok()?;
+    let (u, ev) = (evd.U(), evd.S());
+    // rows of U⁻¹ are the left eigenvectors with yᵢᴴxᵢ = 1, so κᵢ = ‖U[:, i]‖·‖U⁻¹[i, :]‖
+    let uinv = u.full_piv_lu().inverse();
     let na = fro(a);
     let nab = (na * na + fro(b).powi(2)).sqrt();
-    // a mode counts as not stable when it is not clearly left of the axis (inside the unit
-    // circle): within the rounding accuracy 2n·ε·‖A‖_F of A's eigenvalues, the same form as the
-    // dichotomy threshold. (A √ε margin flagged every mode of CAREX 20, ‖A‖_F ≈ 6e11, as
-    // unstable and then named a stable one "not stabilisable".)
-    let margin = 2.0 * n as f64 * f64::EPSILON * na.max(if discrete { 1.0 } else { 0.0 });
+    let scale = if discrete { na.max(1.0) } else { na };
+    let cap = f64::EPSILON.sqrt() * na.max(1.0);
     let threshold = f64::EPSILON.sqrt() * nab.max(f64::MIN_POSITIVE);
-    let mut worst: Option<(f64, f64, f64)> = None;
-    for z in ev {
+    let mut worst: Option<(f64, f64, f64, f64)> = None;
+    for i in 0..n {
+        let z = ev[i];
+        let kappa = u.col(i).norm_l2() * uinv.row(i).norm_l2();
+        let margin = if kappa.is_finite() {
+            (2.0 * n as f64 * f64::EPSILON * scale * kappa.max(1.0)).min(cap)
+        } else {
+            cap
+        };
         let unstable = if discrete {
             (z.re * z.re + z.im * z.im).sqrt() >= 1.0 - margin
         } else {
@@ -700,13 +718,13 @@ fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Optio
             continue;
         }
         let mut mm = Mat::<c64>::zeros(n, n + m);
-        for i in 0..n {
-            for j in 0..n {
-                mm[(i, j)] = c64::new(a[(i, j)], 0.0);
+        for r in 0..n {
+            for c in 0..n {
+                mm[(r, c)] = c64::new(a[(r, c)], 0.0);
             }
-            mm[(i, i)] -= c64::new(z.re, z.im);
-            for j in 0..m {
-                mm[(i, n + j)] = c64::new(b[(i, j)], 0.0);
+            mm[(r, r)] -= c64::new(z.re, z.im);
+            for c in 0..m {
+                mm[(r, n + c)] = c64::new(b[(r, c)], 0.0);
             }
         }
         let sv = match mm.singular_values() {
@@ -715,19 +733,21 @@ fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Optio
         };
         let smin = sv.last().copied().unwrap_or(0.0);
         if smin <= threshold && worst.is_none_or(|w| smin < w.2) {
-            worst = Some((z.re, z.im, smin));
+            worst = Some((z.re, z.im, smin, margin));
         }
     }
-    worst.map(|(re, im, sigma_min)| ControlError::NotStabilisable {
-        re,
-        im,
-        sign: if im < 0.0 { "−" } else { "+" },
-        im_abs: im.abs(),
-        sigma_min,
-        threshold,
-        margin,
-        discrete,
-    })
+    worst.map(
+        |(re, im, sigma_min, margin)| ControlError::NotStabilisable {
+            re,
+            im,
+            sign: if im < 0.0 { "−" } else { "+" },
+            im_abs: im.abs(),
+            sigma_min,
+            threshold,
+            margin,
+            discrete,
+        },
+    )
 }
 
 /// Distance of the eigenvalues of `h` from the imaginary axis (continuous) or the unit circle.
