@@ -700,23 +700,28 @@ fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Optio
     let scale = if discrete { na.max(1.0) } else { na };
     let cap = f64::EPSILON.sqrt() * na.max(1.0);
     let threshold = f64::EPSILON.sqrt() * nab.max(f64::MIN_POSITIVE);
-    let mut worst: Option<(f64, f64, f64, f64)> = None;
-    for i in 0..n {
-        let z = ev[i];
-        let kappa = u.col(i).norm_l2() * uinv.row(i).norm_l2();
-        let margin = if kappa.is_finite() {
-            (2.0 * n as f64 * f64::EPSILON * scale * kappa.max(1.0)).min(cap)
-        } else {
-            cap
-        };
-        let unstable = if discrete {
-            (z.re * z.re + z.im * z.im).sqrt() >= 1.0 - margin
-        } else {
-            z.re >= -margin
-        };
-        if !unstable {
-            continue;
-        }
+    // the modes not clearly stable, with their margins
+    let candidates: Vec<(c64, f64)> = (0..n)
+        .filter_map(|i| {
+            let z = ev[i];
+            let kappa = u.col(i).norm_l2() * uinv.row(i).norm_l2();
+            let margin = if kappa.is_finite() {
+                (2.0 * n as f64 * f64::EPSILON * scale * kappa.max(1.0)).min(cap)
+            } else {
+                cap
+            };
+            let unstable = if discrete {
+                (z.re * z.re + z.im * z.im).sqrt() >= 1.0 - margin
+            } else {
+                z.re >= -margin
+            };
+            unstable.then_some((z, margin))
+        })
+        .collect();
+    // σ_min([A − λI, B]) per candidate: one complex SVD each, independent, so on all threads
+    // when there are several (CAREX 20: hundreds of 421×632 SVDs); the worst is then chosen in
+    // candidate order, so the result does not depend on the threads
+    let sigma = |&(z, _): &(c64, f64)| -> Option<f64> {
         let mut mm = Mat::<c64>::zeros(n, n + m);
         for r in 0..n {
             for c in 0..n {
@@ -727,11 +732,18 @@ fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Optio
                 mm[(r, n + c)] = c64::new(b[(r, c)], 0.0);
             }
         }
-        let sv = match mm.singular_values() {
-            Ok(s) => s,
-            Err(_) => continue,
-        };
-        let smin = sv.last().copied().unwrap_or(0.0);
+        let sv = mm.singular_values().ok()?;
+        Some(sv.last().copied().unwrap_or(0.0))
+    };
+    let sigmas: Vec<Option<f64>> = if candidates.len() > 1 && n >= 32 {
+        use rayon::prelude::*;
+        candidates.par_iter().map(sigma).collect()
+    } else {
+        candidates.iter().map(sigma).collect()
+    };
+    let mut worst: Option<(f64, f64, f64, f64)> = None;
+    for (&(z, margin), smin) in candidates.iter().zip(sigmas) {
+        let Some(smin) = smin else { continue };
         if smin <= threshold && worst.is_none_or(|w| smin < w.2) {
             worst = Some((z.re, z.im, smin, margin));
         }
