@@ -120,7 +120,7 @@ fn accept(
 
 /// Frobenius norm: the plain sum of squares when it stays clear of overflow and underflow (then its
 /// relative error is at most (mn + 1)·ε, Higham, *Accuracy and Stability*, §3.1), else faer's
-/// scaled, overflow-safe norm (at n = 17 the plain sum is about ten times cheaper).
+/// scaled, overflow-safe norm (which took 7 % of an n = 17 CARE solve's wall time).
 fn fro(m: MatRef<'_, f64>) -> f64 {
     let mut s = 0.0;
     for j in 0..m.ncols() {
@@ -296,7 +296,7 @@ fn validate(
 /// A Cholesky factorisation of Q̃ + tol·I decides first: it exists exactly when λ_min(Q̃) > −tol,
 /// up to the factorisation's own backward error (Higham, *Accuracy and Stability*, Thm 10.7), the
 /// same rounding level as the eigenvalue test. Only when it fails is λ_min computed, to decide
-/// and to report it (a fifth of the cost of an eigenvalue decomposition at n = 17).
+/// and to report it (validation of an n = 17 CARE: 0.20 M → 0.08 M instructions).
 fn check_psd(qt: MatRef<'_, f64>, scale: f64) -> Result<(), ControlError> {
     let n = qt.nrows();
     let tol = n as f64 * f64::EPSILON * scale;
@@ -426,7 +426,9 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
     // the products cost 4N³ flops against about N³ for a symmetric inversion: worth it only
     // where the inversion's overhead, not its flops, dominates (order of J·H up to 64)
     let mut schulz_allowed = nn <= SCHULZ_MAX_ORDER;
-    let (mut pj, mut m1) = (Mat::<f64>::zeros(nn, nn), Mat::<f64>::zeros(nn, nn));
+    // work space of the Newton–Schulz products, only where they may be taken
+    let ws = if schulz_allowed { nn } else { 0 };
+    let (mut pj, mut m1) = (Mat::<f64>::zeros(ws, ws), Mat::<f64>::zeros(ws, ws));
     let mut prev_rel = f64::INFINITY;
     let tol = 10.0 * nn as f64 * f64::EPSILON;
     let mut converged = false;
@@ -1420,34 +1422,15 @@ mod tests {
         };
         let (mut pj, mut m1) = (Mat::<f64>::zeros(nn, nn), Mat::<f64>::zeros(nn, nn));
         let mut v = vec![f64::NAN; nn * nn];
+        let mut step = |w: &[f64], v: &mut [f64]| {
+            newton_schulz_step(w, v, &mut pj, &mut m1, nn, faer::Par::Seq)
+        };
         let w = w_of(1.0);
-        assert!(newton_schulz_step(
-            &w,
-            &mut v,
-            &mut pj,
-            &mut m1,
-            nn,
-            faer::Par::Seq
-        ));
+        assert!(step(&w, &mut v));
         assert_eq!(v, w, "a converged sign is a fixed point");
-        let w = w_of(2.0);
-        assert!(!newton_schulz_step(
-            &w,
-            &mut v,
-            &mut pj,
-            &mut m1,
-            nn,
-            faer::Par::Seq
-        ));
+        assert!(!step(&w_of(2.0), &mut v));
         let mut w = w_of(1.0);
         w[0] = f64::NAN;
-        assert!(!newton_schulz_step(
-            &w,
-            &mut v,
-            &mut pj,
-            &mut m1,
-            nn,
-            faer::Par::Seq
-        ));
+        assert!(!step(&w, &mut v));
     }
 }
