@@ -4,7 +4,7 @@
 
 use super::error::{check_finite, check_shape, ControlError};
 use super::lyapunov::LyapunovOperator;
-use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};
+use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{c64, Mat, MatRef, Side};
 
 /// Knobs of the Riccati solvers. Every field has a documented default.
@@ -609,9 +609,32 @@ fn x_from_sign(s: MatRef<'_, f64>) -> Mat<f64> {
     let mcoef = Mat::from_fn(nn, h, |i, j| {
         s[(i, j + h)] + if i >= h && i - h == j { 1.0 } else { 0.0 }
     });
-    let rhs = Mat::from_fn(nn, h, |i, j| -(s[(i, j)] + if i == j { 1.0 } else { 0.0 }));
-    let x = mcoef.qr().solve_lstsq(&rhs);
-    sym(x.as_ref())
+    let mut rhs = Mat::from_fn(nn, h, |i, j| -(s[(i, j)] + if i == j { 1.0 } else { 0.0 }));
+    // faer's low-level QR with explicit parallelism: `Mat::qr` takes the global setting
+    // (threads), and at order 34 the thread hand-off cost more than the whole rest of the solve
+    // (measured: 360 → 560 µs per n = 17 CARE, most of it worker threads spinning)
+    use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+    use faer::linalg::qr::no_pivoting::{factor, solve};
+    let par = par_for(nn);
+    let mut qr = mcoef;
+    let bs = factor::recommended_block_size::<f64>(nn, h);
+    let mut coeff = Mat::<f64>::zeros(bs, h);
+    let req = StackReq::any_of(&[
+        factor::qr_in_place_scratch::<f64>(nn, h, bs, par, Default::default()),
+        solve::solve_lstsq_in_place_scratch::<f64>(nn, h, bs, h, par),
+    ]);
+    let mut buf = MemBuffer::new(req);
+    let stack = MemStack::new(&mut buf);
+    factor::qr_in_place(qr.as_mut(), coeff.as_mut(), par, stack, Default::default());
+    solve::solve_lstsq_in_place(
+        qr.as_ref(),
+        coeff.as_ref(),
+        qr.as_ref(),
+        rhs.as_mut(),
+        par,
+        stack,
+    );
+    sym(rhs.as_ref().subrows(0, h))
 }
 
 // ---------------------------------------------------------------------------------------------
