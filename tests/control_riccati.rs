@@ -204,15 +204,27 @@ fn check_properties(discrete: bool, n: usize, m: usize, seed: u64) {
         }
     }
     assert_eq!(ev.len(), sol.closed_loop_eigenvalues.len());
-    let scale = acl.norm_l2().max(1.0);
-    for (a, b) in ev.iter().zip(&sol.closed_loop_eigenvalues) {
-        let d = ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
-        // same matrix, same algorithm: agreement to rounding of the eigenvalue computation
+    // The solver reads its eigenvalues off a real Schur form (nalgebra), faer's come from its
+    // own Hessenberg-QR: each is exact for a matrix within c·n·ε·‖A − BK‖_F of A − BK
+    // (backward stability; c = 10 covers both algorithms' constants and the two products
+    // B·K), so to first order they differ by at most 2·κ(λ)·c·n·ε·‖A − BK‖_F.
+    let scale = acl.norm_l2().max(f64::MIN_POSITIVE);
+    let mut unmatched = sol.closed_loop_eigenvalues.clone();
+    for ((re, im), kappa) in eig_with_condition(&acl) {
+        let bound = 2.0 * kappa * 10.0 * n as f64 * f64::EPSILON * scale;
+        let (k, d) = unmatched
+            .iter()
+            .map(|b| ((re - b.0).powi(2) + (im - b.1).powi(2)).sqrt())
+            .enumerate()
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .unwrap();
         assert!(
-            d <= 1e3 * n as f64 * f64::EPSILON * scale,
-            "{}: eigenvalue {a:?} vs {b:?}",
-            p.id
+            d <= bound,
+            "{}: eigenvalue ({re}, {im}) (κ = {kappa:.1e}) vs reported {:?}: {d:e} > {bound:e}",
+            p.id,
+            unmatched[k]
         );
+        unmatched.swap_remove(k);
     }
 }
 

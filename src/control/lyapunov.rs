@@ -118,11 +118,16 @@ impl RealSchur {
                     self.t[(s + 1, s + 1)],
                 );
                 let tr = 0.5 * (a + d);
-                let disc = 0.25 * (a - d) * (a - d) + b * c;
+                let p = 0.5 * (a - d);
+                let disc = p * p + b * c;
                 if disc >= 0.0 {
+                    // real pair: the larger in magnitude without cancellation, the other from
+                    // the determinant (λ₁λ₂ = ad − bc)
                     let r = disc.sqrt();
-                    out.push((tr + r, 0.0));
-                    out.push((tr - r, 0.0));
+                    let l1 = tr + r.copysign(tr);
+                    let l2 = if l1 != 0.0 { (a * d - b * c) / l1 } else { 0.0 };
+                    out.push((l1.max(l2), 0.0));
+                    out.push((l1.min(l2), 0.0));
                 } else {
                     let r = (-disc).sqrt();
                     out.push((tr, r));

@@ -3,7 +3,7 @@
 #![allow(non_snake_case)]
 
 use super::error::{check_finite, check_shape, ControlError};
-use super::lyapunov::LyapunovOperator;
+use super::lyapunov::{LyapunovOperator, RealSchur};
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{c64, Mat, MatRef, Side};
 
@@ -836,9 +836,10 @@ fn estimate_inverse_sep(
     Ok((est?, corr?))
 }
 
-/// Orders from which the independent parts of the certificate (the closed-loop eigenvalues and
-/// Schur form; the correction solve and the norm estimator) run on two threads. Below it the
-/// fork/join overhead is comparable with the work (n = 100: about 5 ms per part).
+/// Order from which the independent parts of the condition estimate (the correction solve and
+/// the norm estimator) run on two threads (below it the fork/join overhead is comparable with
+/// the work; n = 100: about 5 ms per part), and from which the closed-loop eigenvalues without
+/// the estimate come from faer's eigenvalue routine ([`closed_loop`]).
 const PARALLEL_ORDER: usize = 100;
 
 /// Hager's estimate of ‖Ω̃⁻¹‖₁ (see [`estimate_inverse_sep`]).
@@ -881,14 +882,19 @@ fn hager_estimate(op: &LyapunovOperator, n: usize) -> Result<f64, ControlError> 
     Ok(est)
 }
 
-/// Closed-loop eigenvalues (faer's eigenvalue routine), and with `estimate` the Lyapunov
-/// (`discrete`: Stein) operator on the closed loop's real Schur form, computed once for the
-/// whole condition estimate.
+/// Closed-loop eigenvalues, read off the real Schur form of A − BK, and with `estimate` the
+/// Lyapunov (`discrete`: Stein) operator on that Schur form, computed once for the whole
+/// condition estimate.
 ///
-/// The eigenvalues are deliberately not read off that Schur form (nalgebra's): the two
-/// algorithms agree only to the eigenvalues' own condition (measured: 4e-9 on a random
-/// single-input n = 9 closed loop), and the reported eigenvalues are promised to be eig(A − BK)
-/// as computed by the crate's eigenvalue routine everywhere else.
+/// One Schur form serves both (it used to be faer's eigenvalue routine for the eigenvalues and
+/// nalgebra's Schur form for the operator: two Hessenberg-QR runs). Both algorithms are
+/// backward stable, so the eigenvalues agree with any other backward-stable routine's to
+/// κ(λ)·O(nε‖A − BK‖) (κ(λ) the eigenvalue's condition number); `tests/control_riccati.rs`
+/// checks that bound against faer's eigenvalues. Without the estimate, from order
+/// [`PARALLEL_ORDER`] on, faer's eigenvalue routine is used instead (multishift QR with
+/// aggressive early deflation: at n = 400 it saves a third of the solve that the Schur vectors
+/// would cost); below that order the eigenvalues are the same numbers with or without the
+/// estimate.
 type ClosedLoop = (Vec<(f64, f64)>, Option<LyapunovOperator>);
 
 fn closed_loop(
@@ -896,16 +902,14 @@ fn closed_loop(
     estimate: bool,
     discrete: bool,
 ) -> Result<ClosedLoop, ControlError> {
-    if !estimate {
+    if !estimate && acl.nrows() >= PARALLEL_ORDER {
         return Ok((sorted_eigenvalues(acl)?, None));
     }
-    let schur = || LyapunovOperator::new(acl, discrete);
-    let (ev, op) = if acl.nrows() >= PARALLEL_ORDER {
-        rayon::join(|| sorted_eigenvalues(acl), schur)
-    } else {
-        (sorted_eigenvalues(acl), schur())
-    };
-    Ok((ev?, Some(op?)))
+    let schur = RealSchur::new(acl)?;
+    let mut ev = schur.eigenvalues();
+    ev.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let op = estimate.then(|| LyapunovOperator::from_schur(schur, discrete));
+    Ok((ev, op))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1,5 +1,6 @@
 //! Helpers shared by the control tests.
 #![allow(dead_code, non_snake_case)]
+use faer::linalg::solvers::DenseSolveCore;
 use faer::Mat;
 
 /// The residual constant c in "relative residual ≤ c·n·ε". Justification: even the exact solution
@@ -23,6 +24,20 @@ pub fn eig_sorted(m: &Mat<f64>) -> Vec<(f64, f64)> {
         .collect();
     v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     v
+}
+
+/// Eigenvalues (faer) with their condition numbers κᵢ = ‖xᵢ‖‖yᵢ‖/|yᵢᴴxᵢ| (right eigenvectors
+/// xᵢ = columns of V, left eigenvectors yᵢᴴ = rows of V⁻¹, so yᵢᴴxᵢ = 1).
+pub fn eig_with_condition(m: &Mat<f64>) -> Vec<((f64, f64), f64)> {
+    let evd = m.eigen().unwrap();
+    let (v, s) = (evd.U(), evd.S());
+    let vinv = v.full_piv_lu().inverse();
+    (0..m.nrows())
+        .map(|i| {
+            let z = s[i];
+            ((z.re, z.im), v.col(i).norm_l2() * vinv.row(i).norm_l2())
+        })
+        .collect()
 }
 
 /// Smallest eigenvalue of a symmetric matrix.
