@@ -90,22 +90,31 @@
 //! ## Performance notes
 //!
 //! The sign iteration costs about 8 inversions of the 2n×2n matrix J·H (LBLᵀ below order 512,
-//! parallel LU above); its update, symmetrisation and convergence measure are one pass over a
-//! contiguous buffer. The condition estimate adds one real Schur form of A − BK (nalgebra's
-//! unblocked QR: faer 0.24 keeps its own private) and 5–9 triangular Lyapunov solves in the
-//! Schur basis; from n = 100 the Schur form runs beside the closed-loop eigenvalues, and the
-//! correction solve beside the estimator, on two threads (deterministic: the results do not
-//! depend on the thread). Set `estimate_condition: false` when only X and K are needed. Where an
-//! n = 17 solve spends its instructions (callgrind, 4.7 M per solve): the sign iteration ≈ 45 %
-//! (four fifths of it in faer's LBLᵀ factorisation and inverse), the condition estimate ≈ 33 % (its
-//! Schur form ≈ 11 %), the eigenvalues of A − BK ≈ 11 %, validation, extraction of X and the
-//! residual the rest.
+//! parallel LU above; at order ≤ 64 the last steps are Newton–Schulz products); its update,
+//! symmetrisation and convergence measure are one pass over a contiguous buffer. One real Schur
+//! form of A − BK (nalgebra's unblocked QR: faer 0.24 keeps its own private) gives the
+//! closed-loop eigenvalues and, for the condition estimate, the operator of 5–9 triangular
+//! Lyapunov solves in the Schur basis; from n = 100 the correction solve runs beside the
+//! estimator on two threads (deterministic: the results do not depend on the thread), and
+//! without the estimate the eigenvalues come from faer's faster multishift QR. Set
+//! `estimate_condition: false` when only X and K are needed.
+//!
+//! Every dense routine at small order runs with explicit sequential parallelism: faer's
+//! high-level calls (`Mat::qr`, `&a * &b`, …) take the global setting, which starts a thread
+//! hand-off even at order 34 — measured 560 → 340 µs per n = 17 CARE when the least-squares
+//! extraction of X stopped doing so, most of the difference being worker threads spinning on
+//! the second core.
 //!
 //! Tried and not kept: a Gauss–Jordan inversion on plain arrays (a third fewer instructions than
-//! faer's LBLᵀ at order 34, but it lost up to 4.5 of CAREX 13's residual digits); stopping the
-//! sign iteration one step early on quadratic convergence (one inversion less, but CAREX 17 lost
-//! 1.2 digits); reading the closed-loop eigenvalues off the estimate's Schur form (nalgebra's and
-//! faer's eigenvalues of an ill-conditioned closed loop differ by more than rounding).
+//! faer's LBLᵀ at order 34, but it lost up to 4.5 of CAREX 13's residual digits); a vectorised
+//! Gauss–Jordan inversion (runtime-dispatched AVX2, 9 µs against faer's 15 µs at order 34): the
+//! other rounding let the sign iteration stagnate on CAREX 11 after 91 iterations instead of
+//! failing, and the refined X, closed-loop Re λ = −2.6e-12, passed the rounding threshold
+//! 2n·ε·‖H‖ — CAREX 11 has no stabilising solution, so its refusal had depended on rounding (see
+//! BENCHMARKS.md); a robust-stability certificate 2‖P‖·‖G‖‖ΔX‖ < 1 (AclᵀP + PAcl = −I) to catch
+//! that refused five legitimate CAREX cases (6, 8, 13, 14, 17) (the normwise bound is far too pessimistic);
+//! stopping the sign iteration one step early on quadratic convergence (one inversion less, but
+//! CAREX 17 lost 1.2 digits).
 //!
 //! ## FAQ — which modelling mistake each error usually means
 //!
