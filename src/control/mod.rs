@@ -56,7 +56,12 @@
 //!    Lyapunov/Stein equations are solved by Bartels–Stewart ([`lyapunov`]).
 //! 5. **Checks**: A − BK stable; the distance of its eigenvalues (= the stable eigenvalues of the
 //!    Hamiltonian/pencil) from the stability boundary above 2·n·ε·‖H‖_F (scaled H; DARE: of the
-//!    pencil [L, M]); relative residual ≤ `max_relative_residual`.
+//!    pencil [L, M]); CARE: each closed-loop eigenvalue within √ε·‖H‖_F of the axis also farther
+//!    from it than its own accuracy κ_H(λ)·2n·ε·‖H‖_F, with κ_H(λ) its condition number as an
+//!    eigenvalue of H (from the block triangularisation H·[I 0; X I] = [I 0; X I]·[Ac −G; 0 −Acᵀ];
+//!    a defective pair on the axis, as in CAREX 11, is otherwise split by rounding into a
+//!    "dichotomy" the rounding threshold accepts; the DARE has no such check yet); relative
+//!    residual ≤ `max_relative_residual`.
 //! 6. **Certificate** in the sense of SLICOT SB02RD (Byers 1985; Kenney & Hewer 1990; Ghavimi &
 //!    Laub 1995): with Ω(Z) = AcᵀZ + ZAc (DARE: AcᵀZAc − Z) on the closed loop Ac = A − BK and
 //!    its real Schur form Ac = U T Uᵀ (computed once per solve), `sep⁻¹` = ‖Ω̃⁻¹‖₁ of the n²×n²
@@ -106,14 +111,16 @@
 //! the second core.
 //!
 //! Tried and not kept: a Gauss–Jordan inversion on plain arrays (a third fewer instructions than
-//! faer's LBLᵀ at order 34, but it lost up to 4.5 of CAREX 13's residual digits); a vectorised
-//! Gauss–Jordan inversion (runtime-dispatched AVX2, 9 µs against faer's 15 µs at order 34): the
-//! other rounding let the sign iteration stagnate on CAREX 11 after 91 iterations instead of
-//! failing, and the refined X, closed-loop Re λ = −2.6e-12, passed the rounding threshold
-//! 2n·ε·‖H‖ — CAREX 11 has no stabilising solution, so its refusal had depended on rounding (see
-//! BENCHMARKS.md); a robust-stability certificate 2‖P‖·‖G‖‖ΔX‖ < 1 (AclᵀP + PAcl = −I) to catch
-//! that refused five legitimate CAREX cases (6, 8, 13, 14, 17) (the normwise bound is far too pessimistic);
-//! stopping the sign iteration one step early on quadratic convergence (one inversion less, but
+//! faer's LBLᵀ at order 34, but it lost up to 4.5 of CAREX 13's residual digits), and again
+//! vectorised (runtime-dispatched AVX2 + FMA, 9 µs against faer's 15 µs at order 34: a CARE
+//! 256 → 247 µs), where CAREX 13 lost 4.7 digits (14.8 → 10.1; partial pivoting does not keep
+//! the symmetric J·H's scaling as LBLᵀ's symmetric pivoting does). That second try also showed
+//! that CAREX 11's refusal had depended on rounding: with the other inverse the sign iteration
+//! stagnated after 91 iterations instead of failing, and the refined X (closed-loop
+//! Re λ = −2.6e-12) passed the rounding threshold 2n·ε·‖H‖ — hence the κ_H(λ) accuracy check
+//! (step 5). A robust-stability certificate 2‖P‖·‖G‖‖ΔX‖ < 1 (AclᵀP + PAcl = −I) refused five
+//! legitimate CAREX cases (6, 8, 13, 14, 17): the normwise bound is far too pessimistic.
+//! Stopping the sign iteration one step early on quadratic convergence (one inversion less, but
 //! CAREX 17 lost 1.2 digits).
 //!
 //! ## FAQ — which modelling mistake each error usually means
