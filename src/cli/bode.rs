@@ -21,7 +21,7 @@ pub struct Args {
     /// Gain file (default: synthesise from the spec).
     #[arg(long)]
     pub gains: Option<PathBuf>,
-    /// Output folder (default: out/<model>/bode).
+    /// Output folder (default: out/MODEL/bode).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Lowest frequency, rad/s.

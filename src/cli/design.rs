@@ -9,7 +9,7 @@ use std::process::ExitCode;
 /// Arguments of `skyhook design`.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "Example:\n  skyhook design models/sasaki-pneumatic.json\n\nWrites into out/<model>/: the state-space model, its passive modes, the LQR gain files\n(JSON and C header) and the check report. Exit code 0 when every check holds, 1 when a\ncheck fails, 2 on bad input."
+    after_help = "Example:\n  skyhook design models/sasaki-pneumatic.json\n\nWrites into out/MODEL/: the state-space model, its passive modes, the LQR gain files\n(JSON and C header) and the check report. Exit code 0 when every check holds, 1 when a\ncheck fails, 2 on bad input."
 )]
 pub struct Args {
     /// Vehicle model file (default pipeline model: models/sasaki-pneumatic.json).
@@ -18,7 +18,7 @@ pub struct Args {
     /// Controller spec (default: the model's NAME.spec.json beside it).
     #[arg(long)]
     pub spec: Option<PathBuf>,
-    /// Output folder (default: out/<model name>).
+    /// Output folder (default: out/MODEL).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }

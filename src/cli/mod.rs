@@ -28,7 +28,7 @@ pub struct Cli {
 /// The subcommands, in pipeline order.
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// The main job: model → synthesis → checks → gain files and plots, into out/<model>/.
+    /// The main job: model → synthesis → checks → gain files and plots, into out/MODEL/.
     Design(design::Args),
     /// Assemble a vehicle's linear state-space model; print its signals and passive modes.
     Model(model::Args),

@@ -34,7 +34,7 @@ pub struct Args {
     /// Optimiser evaluations per point.
     #[arg(long, default_value_t = 60)]
     pub evaluations: usize,
-    /// Output directory (default out/sweep-<case-name>/).
+    /// Output directory (default out/sweep-CASE/).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print the results as JSON.

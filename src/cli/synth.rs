@@ -25,7 +25,7 @@ pub struct Args {
     /// Controller spec (default: NAME.spec.json beside the model).
     #[arg(long)]
     pub spec: Option<PathBuf>,
-    /// Output file (default: out/<model>/gains.json, or gains.h with --format c).
+    /// Output file (default: out/MODEL/gains.json, or gains.h with --format c).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Output format.

@@ -21,7 +21,7 @@ pub struct Args {
     /// Controller spec (default: NAME.spec.json beside the model).
     #[arg(long)]
     pub spec: Option<PathBuf>,
-    /// Output folder (default: out/<model>/validate).
+    /// Output folder (default: out/MODEL/validate).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Number of excitation frequencies (log-spaced, 1–30 rad/s).

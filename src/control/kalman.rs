@@ -94,7 +94,7 @@ pub struct DiscreteKalman {
     pub certificate: Certificate,
 }
 
-/// Steady-state Kalman filter of x[k+1] = Φ x[k] + Γ u[k] + w[k], y[k] = C x[k] + v[k] with
+/// Steady-state Kalman filter of `x[k+1] = Φ x[k] + Γ u[k] + w[k]`, `y[k] = C x[k] + v[k]` with
 /// E(w wᵀ) = Qd, E(v vᵀ) = Rd (uncorrelated): the prediction covariance P is the stabilising
 /// solution of the dual DARE (Φᵀ, Cᵀ, Qd, Rd),
 /// P = Φ P Φᵀ − Φ P Cᵀ (C P Cᵀ + Rd)⁻¹ C P Φᵀ + Qd (Anderson & Moore, Optimal Filtering, 1979,

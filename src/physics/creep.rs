@@ -1,7 +1,7 @@
 //! Kalker's simplified linear creep of a rigid truck (Sasaki eqs 1–2, derived here per contact).
 //!
 //! The truck's wheelsets are fixed in its frame laterally and in yaw ("rigid truck", Sasaki
-//! ref [3]); vertically they follow the track. Contacts j = 1..4 sit at (x_j, y_j) = (±l, ±d0)
+//! ref \[3\]); vertically they follow the track. Contacts j = 1..4 sit at (x_j, y_j) = (±l, ±d0)
 //! from the truck centre. For truck lateral displacement y, yaw ψ, track alignment y0, running
 //! speed V, conicity λ and rolling radius r0, the creepages of contact j are (spin neglected)
 //!

@@ -62,7 +62,7 @@ impl From<&Signal> for SignalRef {
     }
 }
 
-/// The sampled-data gain: u[k] = −Kd x[k], held for one period.
+/// The sampled-data gain: `u[k] = −Kd x[k]`, held for one period.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DiscreteGains {

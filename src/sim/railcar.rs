@@ -579,7 +579,7 @@ pub enum Controller {
     /// u = −K x_lin evaluated continuously (at every integrator stage): the loop the linear
     /// closed-loop model describes exactly.
     Continuous(Mat<f64>),
-    /// u[k] = −Kd x̂(t_k), held for one period (zero-order hold), as a digital controller; x̂
+    /// `u[k] = −Kd x̂(t_k)`, held for one period (zero-order hold), as a digital controller; x̂
     /// from `measurement` ([`super::sensors`]: the exact x_lin, or the paper's sensors).
     Sampled {
         /// Gain.

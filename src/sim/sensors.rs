@@ -1,7 +1,7 @@
 //! The digital controller's measurements: the sensor set Sasaki et al. (1994) built — three
 //! carbody accelerometers and four carbody–truck stroke sensors — sampled at the control period,
 //! and the two ways of turning the samples into the 17-state vector x̂ the gain acts on
-//! (u[k] = −Kd x̂[k]).
+//! (`u[k] = −Kd x̂[k]`).
 //!
 //! ## Sensors (Sasaki, "Scheme of active suspension", Fig 1)
 //!
@@ -71,7 +71,7 @@
 //!    and h = 16.7 ms: 0.31 mm and 0.19 mm/s, the price of the low corner.
 //! 3. Truck from the strokes: s = J_s,c q_c + J_s,t q_t with J_s,t square (four strokes for the four
 //!    truck coordinates), so q̂_t = J_s,t⁻¹(s − J_s,c q̂_c) and q̂̇_t = J_s,t⁻¹(ṡ − J_s,c q̂̇_c), the
-//!    stroke rate ṡ by the backward difference (s[k] − s[k−1])/h: a half-period delay (phase lag
+//!    stroke rate ṡ by the backward difference `(s[k] − s[k−1])/h`: a half-period delay (phase lag
 //!    ωh/2 = 3.6° at 1.2 Hz, 22° at the 7.5 Hz truck bounce, h = 16.7 ms) and gain
 //!    sin(ωh/2)/(ωh/2).
 //! 4. Actuator states from the pressure transducers (above). The 17-vector is assembled in the
