@@ -86,6 +86,27 @@ pub struct RiccatiSolution {
 
 const SIGN_FAILED: &str = "the matrix sign iteration did not converge";
 const NEAR_BOUNDARY: &str = "a closed-loop eigenvalue lies within the threshold";
+const LINEAR_REFINEMENT: &str = "the Newton refinement was still converging after its last \
+     allowed step, i.e. only linearly — the signature of closed-loop eigenvalues on the \
+     stability boundary (Guo & Lancaster 1998); the computed distance is that of the closed loop \
+     of the unconverged X";
+
+/// Whether the Newton refinement ran out of steps while still lowering the residual above its
+/// target. Where the stabilising solution exists (closed loop strictly stable) Newton's method
+/// converges quadratically, and from the sign function's X the refinement needs at most two
+/// steps on every CAREX/DAREX case and seeded random problem up to n = 60 (measured); where the
+/// closed loop has eigenvalues on the boundary its Fréchet derivative is singular and it
+/// converges only linearly, the error halving per step (Guo & Lancaster 1998, "Analysis and
+/// modification of Newton's method for algebraic Riccati equations", Math. Comp. 67; Guo 1998,
+/// SIAM J. Matrix Anal. Appl. 20, for the DARE). Judged only when at least
+/// [`MIN_STEPS_FOR_RATE`] steps were allowed.
+fn refinement_exhausted(steps: usize, s: &RiccatiSettings, rel: f64, target: f64) -> bool {
+    s.max_refinement_steps >= MIN_STEPS_FOR_RATE && steps == s.max_refinement_steps && rel > target
+}
+
+/// Fewest allowed refinement steps from which running out of them counts as linear convergence
+/// (quadratic convergence from the sign function's X needs at most two).
+const MIN_STEPS_FOR_RATE: usize = 4;
 const WITHIN_ACCURACY: &str = "a closed-loop (stable Hamiltonian) eigenvalue is not farther from \
      the axis than its own accuracy κ_H(λ)·2n·ε·‖H‖_F, capped at √ε·‖H‖_F (the threshold): it \
      and its mirror −λ̄ cannot be told apart";
@@ -1030,6 +1051,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         cur = nr;
         steps += 1;
     }
+    let exhausted = refinement_exhausted(steps, s, cur.rel, target);
     // gain and closed loop
     let mut bt_x = mm(p.d.b.transpose(), x.as_ref());
     if let Some(nt) = &p.d.nt {
@@ -1070,6 +1092,14 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         return Err(ControlError::NotStabilising {
             re: worst.0,
             im: worst.1,
+        });
+    }
+    if exhausted {
+        return Err(ControlError::NotDichotomic {
+            reason: LINEAR_REFINEMENT,
+            distance: dist,
+            threshold,
+            discrete: false,
         });
     }
     accept(
@@ -1423,6 +1453,7 @@ fn dare_core(
         cur = nr;
         steps += 1;
     }
+    let exhausted = refinement_exhausted(steps, s, cur.rel, target);
     // undo the shift of a singular R (X = X₀ + Y), then gain, closed loop and certificate on the
     // caller's data
     let (x, cur) = match shift {
@@ -1459,6 +1490,14 @@ fn dare_core(
         return Err(ControlError::NotStabilising {
             re: worst.0,
             im: worst.1,
+        });
+    }
+    if exhausted {
+        return Err(ControlError::NotDichotomic {
+            reason: LINEAR_REFINEMENT,
+            distance: dist,
+            threshold,
+            discrete: true,
         });
     }
     accept(
