@@ -53,15 +53,24 @@
 //! 4. **Refinement**: Newton–Kleinman (Kleinman 1968) in correction form, AcᵀΔ + ΔAc = −Res(X),
 //!    X ← X + Δ (DARE: Hewer 1971, AcᵀΔAc − Δ = −Res(X)), each step accepted only if it lowers
 //!    the relative residual; stops at `refinement_target_factor`·n·ε or on stagnation. The
-//!    Lyapunov/Stein equations are solved by Bartels–Stewart ([`lyapunov`]).
+//!    Lyapunov/Stein equations are solved by Bartels–Stewart ([`lyapunov`]). Where a
+//!    stabilising solution exists Newton converges quadratically (at most two steps from the
+//!    sign function's X on every CAREX/DAREX case and random problem measured); in the critical
+//!    case — closed-loop eigenvalues on the boundary — only linearly, the error halving per step
+//!    (Guo & Lancaster 1998, Math. Comp. 67; Guo 1998, SIAM J. Matrix Anal. Appl. 20). So a
+//!    refinement still lowering the residual above its target at its last allowed step (of ≥ 4)
+//!    is refused as `NotDichotomic`.
 //! 5. **Checks**: A − BK stable; the distance of its eigenvalues (= the stable eigenvalues of the
 //!    Hamiltonian/pencil) from the stability boundary above 2·n·ε·‖H‖_F (scaled H; DARE: of the
 //!    pencil [L, M]); CARE: each closed-loop eigenvalue within √ε·‖H‖_F of the axis also farther
 //!    from it than its own accuracy κ_H(λ)·2n·ε·‖H‖_F, with κ_H(λ) its condition number as an
 //!    eigenvalue of H (from the block triangularisation H·[I 0; X I] = [I 0; X I]·[Ac −G; 0 −Acᵀ];
 //!    a defective pair on the axis, as in CAREX 11, is otherwise split by rounding into a
-//!    "dichotomy" the rounding threshold accepts; the DARE has no such check yet); relative
-//!    residual ≤ `max_relative_residual`.
+//!    "dichotomy" the rounding threshold accepts; the DARE has no such check yet, but the
+//!    refinement's rate test of step 4 applies to both); relative residual ≤
+//!    `max_relative_residual`. `tests/control_critical.rs` checks critical problems in many
+//!    bases (CAREX 11 under 200 rotations; undamped modes unobservable through Q, CARE and
+//!    DARE) and their dichotomic neighbours.
 //! 6. **Certificate** in the sense of SLICOT SB02RD (Byers 1985; Kenney & Hewer 1990; Ghavimi &
 //!    Laub 1995): with Ω(Z) = AcᵀZ + ZAc (DARE: AcᵀZAc − Z) on the closed loop Ac = A − BK and
 //!    its real Schur form Ac = U T Uᵀ (computed once per solve), `sep⁻¹` = ‖Ω̃⁻¹‖₁ of the n²×n²
@@ -133,7 +142,7 @@
 //! | `NotPositiveDefinite` (R) | an actuator with zero or negative control weight. |
 //! | `NotPositiveSemidefinite` | a cross weight N too large for R (Q − NR⁻¹Nᵀ indefinite), or a sign slip in Q. |
 //! | `NotStabilisable` | an unstable or marginal mode no actuator reaches (e.g. a rigid-body drift with no force on it); the eigenvalue is named. |
-//! | `NotDichotomic` | an undamped mode invisible to the cost (Q gives it no weight) or unreachable by the inputs: give it weight, damping or an actuator. |
+//! | `NotDichotomic` | an undamped mode invisible to the cost (Q gives it no weight) or unreachable by the inputs: give it weight, damping or an actuator. The reason says what showed it: the sign iteration failed, a closed-loop eigenvalue within the rounding threshold or within its own accuracy κ_H(λ)·2nε‖H‖ of the boundary, or a refinement converging only linearly. |
 //! | `NotStabilising` | usually one of the two above at a milder level; check (A, B) and (Q, A). |
 //! | `ResidualTooLarge` | extremely ill-conditioned data (weights spanning many decades): rescale units. |
 //! | `SingularEquation` | Lyapunov/Sylvester with eigenvalues λᵢ + μⱼ = 0 (e.g. an unstable A given to `lyap`). |

@@ -14,7 +14,9 @@ pub struct RiccatiSettings {
     /// scaling it typically needs 8–20).
     pub max_sign_iterations: usize,
     /// Maximum Newton(–Kleinman / Hewer) refinement steps. Default 10. Refinement stops earlier when
-    /// the relative residual is ≤ `refinement_target_factor`·n·ε or stops decreasing.
+    /// the relative residual is ≤ `refinement_target_factor`·n·ε or stops decreasing. With at
+    /// least 4 allowed, a refinement still improving at its last step (linear convergence: a
+    /// critical problem) is refused as [`ControlError::NotDichotomic`].
     pub max_refinement_steps: usize,
     /// Refinement goal as a multiple c of n·ε (dimensionless). Default 1.
     pub refinement_target_factor: f64,
