@@ -57,20 +57,18 @@
 //!    stabilising solution exists Newton converges quadratically (at most two steps from the
 //!    sign function's X on every CAREX/DAREX case and random problem measured); in the critical
 //!    case — closed-loop eigenvalues on the boundary — only linearly, the error halving per step
-//!    (Guo & Lancaster 1998, Math. Comp. 67; Guo 1998, SIAM J. Matrix Anal. Appl. 20). So a
-//!    refinement still lowering the residual above its target at its last allowed step (of ≥ 4)
-//!    is refused as `NotDichotomic`.
+//!    (Guo & Lancaster 1998, Math. Comp. 67; Guo 1998, SIAM J. Matrix Anal. Appl. 20). So, when
+//!    Q̃ ⪰ 0 was verified (the premise of Kleinman's quadratic convergence), a refinement still
+//!    lowering the residual above its target at its last allowed step (of ≥ 4) is refused as
+//!    `NotDichotomic`.
 //! 5. **Checks**: A − BK stable; the distance of its eigenvalues (= the stable eigenvalues of the
 //!    Hamiltonian/pencil) from the stability boundary above 2·n·ε·‖H‖_F (scaled H; DARE: of the
-//!    pencil [L, M]); CARE: each closed-loop eigenvalue within √ε·‖H‖_F of the axis also farther
-//!    from it than its own accuracy κ_H(λ)·2n·ε·‖H‖_F, with κ_H(λ) its condition number as an
-//!    eigenvalue of H (from the block triangularisation H·[I 0; X I] = [I 0; X I]·[Ac −G; 0 −Acᵀ];
-//!    a defective pair on the axis, as in CAREX 11, is otherwise split by rounding into a
-//!    "dichotomy" the rounding threshold accepts; the DARE has no such check yet, but the
-//!    refinement's rate test of step 4 applies to both); relative residual ≤
-//!    `max_relative_residual`. `tests/control_critical.rs` checks critical problems in many
-//!    bases (CAREX 11 under 200 rotations; undamped modes unobservable through Q, CARE and
-//!    DARE) and their dichotomic neighbours.
+//!    pencil [L, M]); the refinement's rate test of step 4; relative residual ≤
+//!    `max_relative_residual`. `tests/control_critical.rs` checks critical problems (undamped
+//!    modes unobservable through Q, CARE and DARE, in oblique bases) and solvable neighbours.
+//!    Known gap: with an indefinite Q (`require_psd_q: false`) a critical problem can still be
+//!    accepted — CAREX 11 in 29 of 200 rotated bases, closed loop −1e-6 … −3e-4 ± i, with
+//!    forward-error estimates of 1e-6 … 1e-4 that show it (BENCHMARKS.md, CAREX 11 note).
 //! 6. **Certificate** in the sense of SLICOT SB02RD (Byers 1985; Kenney & Hewer 1990; Ghavimi &
 //!    Laub 1995): with Ω(Z) = AcᵀZ + ZAc (DARE: AcᵀZAc − Z) on the closed loop Ac = A − BK and
 //!    its real Schur form Ac = U T Uᵀ (computed once per solve), `sep⁻¹` = ‖Ω̃⁻¹‖₁ of the n²×n²
@@ -126,9 +124,14 @@
 //! the symmetric J·H's scaling as LBLᵀ's symmetric pivoting does). That second try also showed
 //! that CAREX 11's refusal had depended on rounding: with the other inverse the sign iteration
 //! stagnated after 91 iterations instead of failing, and the refined X (closed-loop
-//! Re λ = −2.6e-12) passed the rounding threshold 2n·ε·‖H‖ — hence the κ_H(λ) accuracy check
-//! (step 5). A robust-stability certificate 2‖P‖·‖G‖‖ΔX‖ < 1 (AclᵀP + PAcl = −I) refused five
-//! legitimate CAREX cases (6, 8, 13, 14, 17): the normwise bound is far too pessimistic.
+//! Re λ = −2.6e-12) passed the rounding threshold 2n·ε·‖H‖. Two checks against that were tried
+//! and removed: a robust-stability certificate 2‖P‖·‖G‖‖ΔX‖ < 1 (AclᵀP + PAcl = −I) refused
+//! five legitimate CAREX cases (6, 8, 13, 14, 17), the normwise bound being far too
+//! pessimistic; and a margin κ_H(λ)·2n·ε·‖H‖_F capped at √ε·‖H‖_F (κ_H the eigenvalue's
+//! condition number in H, from the block triangularisation by [I 0; X I]) refused, in an
+//! independent review, a clearly dichotomic stiff problem (a defective stable pair at −0.01
+//! beside −1e6: κ_H is infinite for a defective eigenvalue and the cap is set by the fast
+//! mode), now a test in `tests/control_critical.rs`.
 //! Stopping the sign iteration one step early on quadratic convergence (one inversion less, but
 //! CAREX 17 lost 1.2 digits).
 //!
@@ -142,7 +145,7 @@
 //! | `NotPositiveDefinite` (R) | an actuator with zero or negative control weight. |
 //! | `NotPositiveSemidefinite` | a cross weight N too large for R (Q − NR⁻¹Nᵀ indefinite), or a sign slip in Q. |
 //! | `NotStabilisable` | an unstable or marginal mode no actuator reaches (e.g. a rigid-body drift with no force on it); the eigenvalue is named. |
-//! | `NotDichotomic` | an undamped mode invisible to the cost (Q gives it no weight) or unreachable by the inputs: give it weight, damping or an actuator. The reason says what showed it: the sign iteration failed, a closed-loop eigenvalue within the rounding threshold or within its own accuracy κ_H(λ)·2nε‖H‖ of the boundary, or a refinement converging only linearly. |
+//! | `NotDichotomic` | an undamped mode invisible to the cost (Q gives it no weight) or unreachable by the inputs: give it weight, damping or an actuator. The reason says what showed it: the sign iteration failed, a closed-loop eigenvalue within the rounding threshold of the boundary, or a refinement converging only linearly. |
 //! | `NotStabilising` | usually one of the two above at a milder level; check (A, B) and (Q, A). |
 //! | `ResidualTooLarge` | extremely ill-conditioned data (weights spanning many decades): rescale units. |
 //! | `SingularEquation` | Lyapunov/Sylvester with eigenvalues λᵢ + μⱼ = 0 (e.g. an unstable A given to `lyap`). |

@@ -101,17 +101,22 @@ const LINEAR_REFINEMENT: &str = "the Newton refinement was still converging afte
 /// converges only linearly, the error halving per step (Guo & Lancaster 1998, "Analysis and
 /// modification of Newton's method for algebraic Riccati equations", Math. Comp. 67; Guo 1998,
 /// SIAM J. Matrix Anal. Appl. 20, for the DARE). Judged only when at least
-/// [`MIN_STEPS_FOR_RATE`] steps were allowed.
+/// [`MIN_STEPS_FOR_RATE`] steps were allowed, and only when Q̃ ⪰ 0 was verified
+/// (`require_psd_q`): the quadratic, monotone convergence is Kleinman's theorem for Q̃ ⪰ 0
+/// (Kleinman 1968; Hewer 1971 for the DARE). With an indefinite Q̃ an independent review found
+/// solvable nearly-critical problems (Hamiltonian eigenvalues 1e-7 … 1e-4 from the axis) whose
+/// refinement ran linearly for 12–16 steps before turning quadratic; with Q̃ ⪰ 0, about 1 300
+/// nearly-critical problems (Q = εI or εCᵀC, ε = 1e-16 … 1e-6, n ≤ 20) needed at most 6.
 fn refinement_exhausted(steps: usize, s: &RiccatiSettings, rel: f64, target: f64) -> bool {
-    s.max_refinement_steps >= MIN_STEPS_FOR_RATE && steps == s.max_refinement_steps && rel > target
+    s.require_psd_q
+        && s.max_refinement_steps >= MIN_STEPS_FOR_RATE
+        && steps == s.max_refinement_steps
+        && rel > target
 }
 
 /// Fewest allowed refinement steps from which running out of them counts as linear convergence
 /// (quadratic convergence from the sign function's X needs at most two).
 const MIN_STEPS_FOR_RATE: usize = 4;
-const WITHIN_ACCURACY: &str = "a closed-loop (stable Hamiltonian) eigenvalue is not farther from \
-     the axis than its own accuracy κ_H(λ)·2n·ε·‖H‖_F, capped at √ε·‖H‖_F (the threshold): it \
-     and its mirror −λ̄ cannot be told apart";
 
 /// The final acceptance of a CARE or DARE solution: closed-loop eigenvalues farther than the
 /// dichotomy threshold from the stability boundary, and a relative residual within the bound.
@@ -638,7 +643,8 @@ fn x_from_sign(s: MatRef<'_, f64>) -> Mat<f64> {
     let mut rhs = Mat::from_fn(nn, h, |i, j| -(s[(i, j)] + if i == j { 1.0 } else { 0.0 }));
     // faer's low-level QR with explicit parallelism: `Mat::qr` takes the global setting
     // (threads), and at order 34 the thread hand-off cost more than the whole rest of the solve
-    // (measured: 360 → 560 µs per n = 17 CARE, most of it worker threads spinning)
+    // (measured at n = 17: 560 µs per CARE with it, 340 µs without; most of the difference was
+    // worker threads spinning on the second core)
     use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
     use faer::linalg::qr::no_pivoting::{factor, solve};
     let par = par_for(nn);
@@ -1112,13 +1118,6 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         s.max_relative_residual,
         steps,
     )?;
-    hamiltonian_accuracy_check(
-        acl.as_ref(),
-        &ev,
-        gs.as_ref(),
-        scaled(x.as_ref(), 1.0 / sc).as_ref(),
-        hnorm,
-    )?;
     let (cond, ferr, isep) = if let Some(op) = &op {
         // A − BK = Ã − GX: the operator of the refinement
         condition_from(op, n, &cur.res, cur.denom, fro(x.as_ref()))?
@@ -1163,102 +1162,6 @@ fn condition_from(
     let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
     let ferr = (corr + isep * gamma) / xn;
     Ok((cond, ferr, isep))
-}
-
-/// Refuse when a closed-loop eigenvalue λ — a stable eigenvalue of the (scaled) Hamiltonian Ĥ —
-/// is not farther from the imaginary axis than its own accuracy κ_H(λ)·2n·ε·‖Ĥ‖_F, capped at
-/// √ε·‖Ĥ‖_F (the displacement of a defective pair by a rounding-sized perturbation; as in the
-/// PBH margin). Only eigenvalues with |Re λ| below the cap are examined, so a well-separated
-/// problem pays nothing.
-///
-/// κ_H(λ) = ‖x‖‖y‖/|yᴴx| (Wilkinson's condition number) from the block triangularisation
-/// Ĥ·T = T·[Acl, −Ĝ; 0, −Aclᵀ], T = [I 0; X̂ I]: with Acl·v = λv and wᴴAcl = λwᴴ the right and
-/// left eigenvectors of Ĥ are x = [v; X̂v] and y = [w − X̂z; z], z = −(λ̄I + Acl)⁻¹Ĝw, and
-/// yᴴx = wᴴv. z is large when the mirror eigenvalue −λ̄ is close: that is the loss of dichotomy.
-///
-/// Why: where the Hamiltonian has a defective eigenvalue pair on the axis (CAREX 11: ±i double,
-/// no stabilising solution) a perturbation of rounding size splits it by O(√ε); the sign
-/// iteration may then stagnate at the sign of a perturbed matrix rather than fail, and the
-/// refined X leaves closed-loop eigenvalues a hair left of the axis (measured Re λ = −2.6e-12,
-/// above the rounding threshold 2n·ε·‖Ĥ‖_F = 9e-15) — a solution of a nearby problem, not a
-/// stabilising solution of this one. Without this check the refusal depended on rounding.
-fn hamiltonian_accuracy_check(
-    acl: MatRef<'_, f64>,
-    ev: &[(f64, f64)],
-    g: MatRef<'_, f64>,
-    x: MatRef<'_, f64>,
-    hnorm: f64,
-) -> Result<(), ControlError> {
-    let n = acl.nrows();
-    let cap = f64::EPSILON.sqrt() * hnorm;
-    let near: Vec<(f64, f64)> = ev.iter().copied().filter(|z| z.0.abs() < cap).collect();
-    if near.is_empty() {
-        return Ok(());
-    }
-    let kappas = hamiltonian_condition(acl, g, x)?;
-    for &(re, im) in &near {
-        // the condition number of the eigenvalue (of faer's decomposition) closest to (re, im)
-        let d = |z: &(c64, f64)| (z.0.re - re).powi(2) + (z.0.im - im).powi(2);
-        let kappa = kappas
-            .iter()
-            .min_by(|a, b| d(a).total_cmp(&d(b)))
-            .map_or(f64::INFINITY, |z| z.1);
-        let margin = if kappa.is_finite() {
-            (kappa * 2.0 * n as f64 * f64::EPSILON * hnorm).min(cap)
-        } else {
-            cap
-        };
-        if re.abs() <= margin {
-            return Err(ControlError::NotDichotomic {
-                reason: WITHIN_ACCURACY,
-                distance: re.abs(),
-                threshold: margin,
-                discrete: false,
-            });
-        }
-    }
-    Ok(())
-}
-
-/// The eigenvalues λ of Acl = A − GX with their condition numbers κ_H(λ) as eigenvalues of the
-/// Hamiltonian H = [A −G; −Q −Aᵀ] (see [`hamiltonian_accuracy_check`]; X the stabilising
-/// solution, so only Acl, G and X are needed).
-fn hamiltonian_condition(
-    acl: MatRef<'_, f64>,
-    g: MatRef<'_, f64>,
-    x: MatRef<'_, f64>,
-) -> Result<Vec<(c64, f64)>, ControlError> {
-    let n = acl.nrows();
-    let evd = acl.eigen().map_err(|_| ControlError::NoConvergence {
-        stage: "eigenvectors of A − BK",
-    })?;
-    let (vv, lam) = (evd.U(), evd.S());
-    let vinv = vv.full_piv_lu().inverse();
-    let cplx = |m: MatRef<'_, f64>| {
-        Mat::<c64>::from_fn(m.nrows(), m.ncols(), |i, j| c64::new(m[(i, j)], 0.0))
-    };
-    let (gc, xc, ac) = (cplx(g), cplx(x), cplx(acl));
-    let norm = |m: MatRef<'_, c64>| m.norm_l2();
-    Ok((0..n)
-        .map(|k| {
-            let l = lam[k];
-            let v = Mat::<c64>::from_fn(n, 1, |i, _| vv[(i, k)]);
-            // left eigenvector: wᴴ = row k of V⁻¹
-            let w = Mat::<c64>::from_fn(n, 1, |i, _| vinv[(k, i)].conj());
-            let mut shifted = ac.clone();
-            for i in 0..n {
-                shifted[(i, i)] += l.conj();
-            }
-            let z = -shifted.full_piv_lu().solve(&gc * &w);
-            let xv = &xc * &v;
-            let wxz = &w - &xc * &z;
-            let num = (norm(v.as_ref()).powi(2) + norm(xv.as_ref()).powi(2)).sqrt()
-                * (norm(wxz.as_ref()).powi(2) + norm(z.as_ref()).powi(2)).sqrt();
-            let d = (w.adjoint() * &v)[(0, 0)];
-            let kappa = num / (d.re * d.re + d.im * d.im).sqrt();
-            (l, if kappa.is_nan() { f64::INFINITY } else { kappa })
-        })
-        .collect())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1578,103 +1481,6 @@ pub fn dare_relative_residual(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// κ_H(λ) from the block triangularisation equals Wilkinson's condition number computed
-    /// from H's own eigenvectors (an independent route: faer's eigen-decomposition of the
-    /// 2n×2n Hamiltonian), for every closed-loop eigenvalue of a random problem.
-    #[test]
-    fn hamiltonian_condition_matches_direct_eigenvectors() {
-        for seed in 0..4 {
-            let p = super::super::benchmarks::random_care(6, 2, seed);
-            let s = RiccatiSettings::default();
-            let sol = solve_care(
-                p.a.as_ref(),
-                p.b.as_ref(),
-                p.q.as_ref(),
-                p.r.as_ref(),
-                None,
-                &s,
-            )
-            .unwrap();
-            let n = p.a.nrows();
-            let g = &p.b * p.r.partial_piv_lu().solve(p.b.transpose());
-            let acl = &p.a - &p.b * &sol.k;
-            let mine = hamiltonian_condition(acl.as_ref(), g.as_ref(), sol.x.as_ref()).unwrap();
-            let h = Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
-                (true, true) => p.a[(i, j)],
-                (true, false) => -g[(i, j - n)],
-                (false, true) => -p.q[(i - n, j)],
-                (false, false) => -p.a[(j - n, i - n)],
-            });
-            let evd = h.eigen().unwrap();
-            let (u, ev) = (evd.U(), evd.S());
-            let uinv = u.full_piv_lu().inverse();
-            for (l, kappa) in mine {
-                let k = (0..2 * n)
-                    .min_by(|&i, &j| (ev[i] - l).norm().total_cmp(&(ev[j] - l).norm()))
-                    .unwrap();
-                let direct = u.col(k).norm_l2() * uinv.row(k).norm_l2();
-                // both are computed from eigenvectors accurate to about κ·ε: agreement to 1e-8
-                assert!(
-                    (kappa - direct).abs() <= 1e-8 * direct,
-                    "seed {seed}: κ_H({l:?}) = {kappa:e}, from H's eigenvectors {direct:e}"
-                );
-            }
-        }
-    }
-
-    /// CAREX 11 (A = [3 1; 4 2], B = [1; 1], Q = [−11 −5; −5 −2], R = 1) has the defective
-    /// Hamiltonian pair ±i and no stabilising solution; X = [2 1; 1 1] + δI places A − GX at
-    /// −δ ± i√(1 − δ²). For δ = 1e-10, far above the rounding threshold 2n·ε·‖H‖_F, the check
-    /// refuses; it accepts the well-conditioned eigenvalues of a random problem even when
-    /// told to examine them all (a large ‖H‖ makes the cap cover every eigenvalue).
-    #[test]
-    fn eigenvalues_within_their_accuracy_are_refused() {
-        let a = Mat::<f64>::from_fn(2, 2, |i, j| [[3.0, 1.0], [4.0, 2.0]][i][j]);
-        let g = Mat::<f64>::from_fn(2, 2, |_, _| 1.0);
-        let q = Mat::<f64>::from_fn(2, 2, |i, j| [[-11.0, -5.0], [-5.0, -2.0]][i][j]);
-        let d = 1e-10;
-        let x = Mat::<f64>::from_fn(2, 2, |i, j| [[2.0 + d, 1.0], [1.0, 1.0 + d]][i][j]);
-        let acl = &a - &g * &x;
-        let ev = sorted_eigenvalues(acl.as_ref()).unwrap();
-        assert!(ev.iter().all(|z| (z.0 + d).abs() < 1e-15));
-        let hnorm =
-            (2.0 * fro(a.as_ref()).powi(2) + fro(g.as_ref()).powi(2) + fro(q.as_ref()).powi(2))
-                .sqrt();
-        assert!(d > 2.0 * 2.0 * f64::EPSILON * hnorm * 1e3);
-        let r = hamiltonian_accuracy_check(acl.as_ref(), &ev, g.as_ref(), x.as_ref(), hnorm);
-        assert!(
-            matches!(r, Err(ControlError::NotDichotomic { reason, distance, threshold, .. })
-                if reason == WITHIN_ACCURACY && distance < threshold),
-            "{r:?}"
-        );
-        // well separated: accepted although examined
-        let p = super::super::benchmarks::random_care(6, 2, 7);
-        let sol = solve_care(
-            p.a.as_ref(),
-            p.b.as_ref(),
-            p.q.as_ref(),
-            p.r.as_ref(),
-            None,
-            &RiccatiSettings::default(),
-        )
-        .unwrap();
-        let g = &p.b * p.r.partial_piv_lu().solve(p.b.transpose());
-        let acl = &p.a - &p.b * &sol.k;
-        let big = 1e3 / f64::EPSILON.sqrt();
-        assert!(sol
-            .closed_loop_eigenvalues
-            .iter()
-            .all(|z| z.0.abs() < f64::EPSILON.sqrt() * big));
-        hamiltonian_accuracy_check(
-            acl.as_ref(),
-            &sol.closed_loop_eigenvalues,
-            g.as_ref(),
-            sol.x.as_ref(),
-            big,
-        )
-        .unwrap();
-    }
 
     /// W = J·S for S = [I 0; 0 −I] (a sign: S² = I): the Newton–Schulz step accepts it and
     /// returns it unchanged; for S = 2·[I 0; 0 −I] (‖I − S²‖_F = 3√(2h)) it refuses.
