@@ -59,7 +59,7 @@
 //!    case — closed-loop eigenvalues on the boundary — only linearly, the error halving per step
 //!    (Guo & Lancaster 1998, Math. Comp. 67; Guo 1998, SIAM J. Matrix Anal. Appl. 20). So, when
 //!    Q̃ ⪰ 0 was verified (the premise of Kleinman's quadratic convergence), a refinement still
-//!    lowering the residual above its target at its last allowed step (of ≥ 4) is refused as
+//!    lowering the residual above its target at its last allowed step (of ≥ 8) is refused as
 //!    `NotDichotomic`.
 //! 5. **Checks**: A − BK stable; the distance of its eigenvalues (= the stable eigenvalues of the
 //!    Hamiltonian/pencil) from the stability boundary above 2·n·ε·‖H‖_F (scaled H; DARE: of the

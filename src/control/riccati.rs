@@ -15,8 +15,8 @@ pub struct RiccatiSettings {
     pub max_sign_iterations: usize,
     /// Maximum Newton(–Kleinman / Hewer) refinement steps. Default 10. Refinement stops earlier when
     /// the relative residual is ≤ `refinement_target_factor`·n·ε or stops decreasing. With at
-    /// least 4 allowed, a refinement still improving at its last step (linear convergence: a
-    /// critical problem) is refused as [`ControlError::NotDichotomic`].
+    /// least 8 allowed and Q̃ ⪰ 0 verified, a refinement still improving at its last step
+    /// (linear convergence: a critical problem) is refused as [`ControlError::NotDichotomic`].
     pub max_refinement_steps: usize,
     /// Refinement goal as a multiple c of n·ε (dimensionless). Default 1.
     pub refinement_target_factor: f64,
@@ -114,9 +114,10 @@ fn refinement_exhausted(steps: usize, s: &RiccatiSettings, rel: f64, target: f64
         && rel > target
 }
 
-/// Fewest allowed refinement steps from which running out of them counts as linear convergence
-/// (quadratic convergence from the sign function's X needs at most two).
-const MIN_STEPS_FOR_RATE: usize = 4;
+/// Fewest allowed refinement steps from which running out of them counts as linear convergence:
+/// from the sign function's X the refinement needed at most two steps on the benchmark sets and
+/// at most six on the review's nearly-critical problems with Q̃ ⪰ 0.
+const MIN_STEPS_FOR_RATE: usize = 8;
 
 /// The final acceptance of a CARE or DARE solution: closed-loop eigenvalues farther than the
 /// dichotomy threshold from the stability boundary, and a relative residual within the bound.
