@@ -111,11 +111,12 @@
 //! without the estimate the eigenvalues come from faer's faster multishift QR. Set
 //! `estimate_condition: false` when only X and K are needed.
 //!
-//! Every dense routine at small order runs with explicit sequential parallelism: faer's
-//! high-level calls (`Mat::qr`, `&a * &b`, …) take the global setting, which starts a thread
-//! hand-off even at order 34 — measured 560 → 340 µs per n = 17 CARE when the least-squares
-//! extraction of X stopped doing so, most of the difference being worker threads spinning on
-//! the second core.
+//! faer's high-level calls (`Mat::qr`, `&a * &b`, `eigenvalues`, …) take the global parallelism
+//! setting. `Mat::qr` then handed work to the thread pool even at order 34 (its blocked
+//! Householder update); the least-squares extraction of X therefore calls faer's low-level QR
+//! with explicit parallelism — measured 560 → 340 µs per n = 17 CARE, most of the difference
+//! being worker threads spinning on the second core. On the rest of an n = 17 solve's path perf
+//! shows no thread hand-off.
 //!
 //! Tried and not kept: a Gauss–Jordan inversion on plain arrays (a third fewer instructions than
 //! faer's LBLᵀ at order 34, but it lost up to 4.5 of CAREX 13's residual digits), and again
