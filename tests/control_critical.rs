@@ -102,10 +102,18 @@ fn stiff_defective_but_dichotomic_problem_is_solved() {
     )
     .unwrap();
     let ev = &sol.closed_loop_eigenvalues;
-    assert!((ev[0].0 + 1e6).abs() < 1e-6 * 1e6, "{ev:?}");
-    // the defective pair splits by at most √(ε·‖A‖)-level: within 1e-5 of −0.01
+    // The fast state is decoupled: its scalar LQR (a = −1e6, b = q = r = 1) puts it at
+    // −√(a² + q); the slow pair, unreachable, stays at −0.01. The computed A − BK is exact for
+    // a matrix within η = c·n·ε·‖A‖_F of it (c = 10, as in control_common's residual
+    // constant): the simple fast eigenvalue (κ = 1) moves by at most η, the defective pair — a
+    // Jordan block with coupling ‖N‖ = 1 — splits by at most √(η·‖N‖).
+    let eta = 10.0 * 3.0 * f64::EPSILON * a.norm_l2();
+    assert!((ev[0].0 + (1e12f64 + 1.0).sqrt()).abs() <= eta, "{ev:?}");
     for z in &ev[1..] {
-        assert!(((z.0 + 0.01).powi(2) + z.1.powi(2)).sqrt() < 1e-5, "{ev:?}");
+        assert!(
+            ((z.0 + 0.01).powi(2) + z.1.powi(2)).sqrt() <= eta.sqrt(),
+            "{ev:?}"
+        );
     }
 }
 
@@ -160,6 +168,10 @@ fn nearly_critical_problems_with_indefinite_q_are_solved() {
                 // the sign iteration's own limit near the axis (see the doc comment)
                 Err(_) => continue,
             };
+            // the estimate lies within a factor n² = 4 of the first-order error (the 1-norm
+            // estimator's guarantee, module docs) — 10 leaves room beyond first order; where
+            // the problem is δ from critical, the first-order error of a residual at rounding
+            // level is ε/δ and the refinement's linear phase leaves up to √ε/δ
             let err = (&sol.x - &x).norm_l2() / x.norm_l2();
             let est = sol.certificate.forward_error_estimate;
             assert!(

@@ -120,11 +120,14 @@ fn refinement_exhausted(steps: usize, s: &RiccatiSettings, rel: f64, target: f64
 const MIN_STEPS_FOR_RATE: usize = 8;
 
 /// The final acceptance of a CARE or DARE solution: closed-loop eigenvalues farther than the
-/// dichotomy threshold from the stability boundary, and a relative residual within the bound.
+/// dichotomy threshold from the stability boundary, a refinement that did not converge only
+/// linearly (`exhausted`, [`refinement_exhausted`]), and a relative residual within the bound.
+#[allow(clippy::too_many_arguments)]
 fn accept(
     dist: f64,
     threshold: f64,
     discrete: bool,
+    exhausted: bool,
     rel: f64,
     bound: f64,
     steps: usize,
@@ -132,6 +135,15 @@ fn accept(
     if dist <= threshold {
         return Err(ControlError::NotDichotomic {
             reason: NEAR_BOUNDARY,
+            distance: dist,
+            threshold,
+            discrete,
+        });
+    }
+    // a refinement that converged only linearly ([`refinement_exhausted`])
+    if exhausted {
+        return Err(ControlError::NotDichotomic {
+            reason: LINEAR_REFINEMENT,
             distance: dist,
             threshold,
             discrete,
@@ -1103,18 +1115,11 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             im: worst.1,
         });
     }
-    if exhausted {
-        return Err(ControlError::NotDichotomic {
-            reason: LINEAR_REFINEMENT,
-            distance: dist,
-            threshold,
-            discrete: false,
-        });
-    }
     accept(
         dist,
         threshold,
         false,
+        exhausted,
         cur.rel,
         s.max_relative_residual,
         steps,
@@ -1398,18 +1403,11 @@ fn dare_core(
             im: worst.1,
         });
     }
-    if exhausted {
-        return Err(ControlError::NotDichotomic {
-            reason: LINEAR_REFINEMENT,
-            distance: dist,
-            threshold,
-            discrete: true,
-        });
-    }
     accept(
         dist,
         threshold,
         true,
+        exhausted,
         cur.rel,
         s.max_relative_residual,
         steps,
