@@ -11,6 +11,7 @@
 mod control_common;
 use faer::linalg::solvers::DenseSolveCore;
 use faer::Mat;
+use skyhook::control::lyapunov::{dlyap, lyap};
 use skyhook::control::{solve_care, solve_dare, ControlError, RiccatiSettings, RiccatiSolution};
 
 fn rot(t: f64) -> Mat<f64> {
@@ -24,8 +25,17 @@ fn m2(v: [[f64; 2]; 2]) -> Mat<f64> {
 fn refused(r: &Result<RiccatiSolution, ControlError>) -> bool {
     matches!(
         r,
-        Err(ControlError::NotDichotomic { .. }) | Err(ControlError::NotStabilising { .. })
+        Err(ControlError::NotDichotomic { .. })
+            | Err(ControlError::NotStabilising { .. })
+            | Err(ControlError::NotSeparated { .. })
     )
+}
+
+fn lcg(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
 }
 
 /// Undamped modes made unobservable by Q = 0: a skew-symmetric A (eigenvalues ±iθ, CARE) or a
@@ -124,10 +134,12 @@ fn stiff_defective_but_dichotomic_problem_is_solved() {
 /// test applied to indefinite Q, 3 of the 60 at δ = 1e-6 were), and every solution returned is
 /// as accurate as its certificate claims (forward error within 10× the estimate, or √ε/δ).
 ///
-/// Not all are solved: measured 59, 53 and 32 of 60 at δ = 1e-4, 1e-5, 1e-6; the others are
+/// Not all are solved: measured 59, 53 and 27 of 60 at δ = 1e-4, 1e-5, 1e-6; the others are
 /// refused because the sign iteration stagnates above its acceptance level (the sign function's
-/// condition grows like 1/δ²), or (2 at 1e-6) by the residual bound — a known limit, listed in
-/// `src/control/BENCHMARKS.md`.
+/// condition grows like 1/δ²), 2 at 1e-6 by the residual bound, and 5 at 1e-6 by the separation
+/// test (ρ(Z·E) > 1/5: the refinement stopped in its linear phase; in the same family from
+/// another seed such solutions put the closed loop 3.6–67× farther from the axis than δ) — a
+/// known limit, listed in `src/control/BENCHMARKS.md`.
 #[test]
 fn nearly_critical_problems_with_indefinite_q_are_solved() {
     let mut seed = 2024u64;
@@ -178,6 +190,220 @@ fn nearly_critical_problems_with_indefinite_q_are_solved() {
                 err <= (10.0 * est).max(f64::EPSILON.sqrt() / delta),
                 "δ = {delta:e}: forward error {err:e}, estimate {est:e}"
             );
+        }
+    }
+}
+
+/// CAREX 11 (BB01AD 2.5 with SciPy's ε = 0) has no stabilising solution: its unique symmetric
+/// solution X = [2 1; 1 1] leaves A − BK with eigenvalues ±i. In the standard basis the sign
+/// iteration fails; in other bases, A′ = T⁻¹AT, B′ = T⁻¹B, Q′ = TᵀQT, it sometimes converges
+/// and the refinement, running linearly, stops with the closed loop 1e-13 … 1e-4 inside the
+/// axis. Q is indefinite, so the rate test does not apply; the separation test must refuse
+/// every one. Before it (this generator): 23 of 200 rotated and 134 of 3000 rescaled bases
+/// accepted, all with ρ(Z·E) = 0.2500 — the critical value of the scalar analysis.
+#[test]
+fn carex11_in_rotated_and_rescaled_bases_is_refused() {
+    let a0 = m2([[3.0, 1.0], [4.0, 2.0]]);
+    let b0 = Mat::<f64>::from_fn(2, 1, |_, _| 1.0);
+    let q0 = m2([[-11.0, -5.0], [-5.0, -2.0]]);
+    let r = Mat::<f64>::identity(1, 1);
+    let s = RiccatiSettings {
+        require_psd_q: false,
+        ..Default::default()
+    };
+    let mut seed = 7u64;
+    let mut bases: Vec<Mat<f64>> = (0..200).map(|k| rot(k as f64 * 0.0314)).collect();
+    for _ in 0..3000 {
+        let th = 3.2 * (lcg(&mut seed) + 1.0);
+        let (e1, e2) = (3.0 * lcg(&mut seed), 3.0 * lcg(&mut seed));
+        let d = m2([[10f64.powf(e1), 0.0], [0.0, 10f64.powf(e2)]]);
+        bases.push(d * rot(th));
+    }
+    for (k, t) in bases.iter().enumerate() {
+        let ti = t.partial_piv_lu().inverse();
+        let a = &ti * &a0 * t;
+        let b = &ti * &b0;
+        let q = t.transpose() * &q0 * t;
+        let q = (&q + q.transpose()) * 0.5;
+        let res = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &s);
+        // refused: as critical, for the residual a linear refinement left, or (badly scaled
+        // bases) by the PBH diagnosis of a mode that is nearly uncontrollable at that scaling
+        assert!(
+            res.is_err(),
+            "basis {k}: {:?}",
+            res.map(|s| (s.closed_loop_eigenvalues, s.certificate))
+        );
+    }
+}
+
+/// Critical DAREs with indefinite Q: X symmetric (indefinite), closed loop A_cl = S⁻¹·ρR(θ)·S
+/// with ρ = 1 − δ, A = A_cl + BR⁻¹BᵀX·A_cl (then K = R⁻¹BᵀX·A_cl and A − BK = A_cl) and Q from
+/// the equation, so X solves the DARE with its closed loop at |λ| = 1 − δ. δ = 0: critical, no
+/// stabilising solution; before the separation test 58 of 300 were accepted (in another seed's
+/// stream, with ρ(Z·E) up to 2e11). Now 1 is (at most 3 allowed): its refinement reached the rounding floor (relative
+/// residual 1.7e-16) with the closed loop 1.1e-8 ≈ √ε from the circle and ρ = 0.196 — the
+/// stabilising solution of a problem within rounding of the critical one, which no test on
+/// the computed X can tell apart; its certificate holds (error 1.4e-7, estimate 1.8e-6). For
+/// every δ, each solution returned is as accurate as its certificate claims (forward error
+/// within 10× the estimate; measured ratio ≤ 1.4), and at δ = 1e-4 most are solved (measured
+/// 245 of 300; the rest refused by the sign iteration or because R + BᵀXB is not definite).
+#[test]
+fn critical_dares_with_indefinite_q_are_refused_and_their_neighbours_certified() {
+    let s = RiccatiSettings {
+        require_psd_q: false,
+        ..Default::default()
+    };
+    let mut seed = 99u64;
+    for delta in [0.0, 1e-8, 1e-6, 1e-4] {
+        let mut solved = 0;
+        for case in 0..300 {
+            let c = m2([
+                [lcg(&mut seed), lcg(&mut seed)],
+                [lcg(&mut seed), lcg(&mut seed)],
+            ]);
+            let x = &c + c.transpose();
+            let b = Mat::<f64>::from_fn(2, 1, |_, _| lcg(&mut seed));
+            let r = Mat::<f64>::from_fn(1, 1, |_, _| 10f64.powf(lcg(&mut seed)));
+            let th = 0.3 + 1.2 * (lcg(&mut seed) + 1.0);
+            let sm = m2([
+                [1.0 + 0.5 * lcg(&mut seed), 0.5 * lcg(&mut seed)],
+                [0.5 * lcg(&mut seed), 1.0 + 0.5 * lcg(&mut seed)],
+            ]);
+            let rhat = &r + b.transpose() * &x * &b;
+            if rhat[(0, 0)] <= 0.0 {
+                continue;
+            }
+            let acl = sm.partial_piv_lu().inverse() * (rot(th) * (1.0 - delta)) * &sm;
+            let a = &acl + &b * (b.transpose() * &x * &acl * (1.0 / r[(0, 0)]));
+            let q = &x - a.transpose() * &x * &a
+                + a.transpose() * &x * &b * (b.transpose() * &x * &a * (1.0 / rhat[(0, 0)]));
+            let q = (&q + q.transpose()) * 0.5;
+            let res = solve_dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &s);
+            let Ok(sol) = res else { continue };
+            solved += 1;
+            let err = (&sol.x - &x).norm_l2() / x.norm_l2();
+            let est = sol.certificate.forward_error_estimate;
+            assert!(
+                err <= 10.0 * est,
+                "δ = {delta:e}, case {case}: error {err:e}, estimate {est:e}"
+            );
+        }
+        if delta == 0.0 {
+            assert!(
+                solved <= 3,
+                "δ = 0: {solved} of 300 critical problems accepted"
+            );
+        }
+        if delta == 1e-4 {
+            assert!(solved >= 200, "δ = 1e-4: only {solved} of 300 solved");
+        }
+    }
+}
+
+/// The identity behind the separation test: with the stabilising X₊ and its closed loop A_cl,
+/// the Gramian Z of A_cl Z + Z A_clᵀ + BR⁻¹Bᵀ = 0 (CARE) or A_cl Z A_clᵀ − Z + B(R + BᵀX₊B)⁻¹Bᵀ
+/// = 0 (DARE) gives the anti-stabilising solution X₋ = X₊ − Z⁻¹: a solution whose closed loop
+/// has the mirrored eigenvalues, −λ̄ (CARE) or 1/λ̄ (DARE). Checked with a cross term N.
+#[test]
+fn gap_gramian_gives_the_anti_stabilising_solution() {
+    let mut seed = 5u64;
+    let s = RiccatiSettings::default();
+    for case in 0..40 {
+        let n = 2 + case % 4;
+        let m = 1 + case % 2;
+        let a = Mat::<f64>::from_fn(n, n, |_, _| lcg(&mut seed));
+        let b = Mat::<f64>::from_fn(n, m, |_, _| lcg(&mut seed));
+        let c = Mat::<f64>::from_fn(n + 1, n, |_, _| lcg(&mut seed));
+        let nm = Mat::<f64>::from_fn(n, m, |_, _| 0.1 * lcg(&mut seed));
+        let r = Mat::<f64>::identity(m, m) * 2.0;
+        // Q − N R⁻¹ Nᵀ ⪰ 0
+        let q = c.transpose() * &c + &nm * nm.transpose() * 0.5;
+        for disc in [false, true] {
+            let ad = if disc { &a * 0.5 } else { a.clone() };
+            let sol = if disc {
+                solve_dare(
+                    ad.as_ref(),
+                    b.as_ref(),
+                    q.as_ref(),
+                    r.as_ref(),
+                    Some(nm.as_ref()),
+                    &s,
+                )
+            } else {
+                solve_care(
+                    ad.as_ref(),
+                    b.as_ref(),
+                    q.as_ref(),
+                    r.as_ref(),
+                    Some(nm.as_ref()),
+                    &s,
+                )
+            }
+            .unwrap();
+            let xp = &sol.x;
+            let acl = &ad - &b * &sol.k;
+            let z = if disc {
+                let rh = &r + b.transpose() * xp * &b;
+                dlyap(
+                    acl.as_ref(),
+                    (&b * rh.partial_piv_lu().inverse() * b.transpose()).as_ref(),
+                )
+            } else {
+                lyap(
+                    acl.as_ref(),
+                    (&b * r.partial_piv_lu().inverse() * b.transpose()).as_ref(),
+                )
+            }
+            .unwrap();
+            let zi = z.partial_piv_lu().inverse();
+            let xm = xp - &zi;
+            let xm = (&xm + xm.transpose()) * 0.5;
+            // the residual's scale: the norms of its terms
+            let (res, km, scale) = if disc {
+                let rh = &r + b.transpose() * &xm * &b;
+                let rhi = rh.partial_piv_lu().inverse();
+                let cross = ad.transpose() * &xm * &b + &nm;
+                let res = ad.transpose() * &xm * &ad - &xm - &cross * &rhi * cross.transpose() + &q;
+                let scale = q.norm_l2()
+                    + (ad.norm_l2().powi(2) + 1.0) * xm.norm_l2()
+                    + cross.norm_l2().powi(2)
+                        * rhi.norm_l2()
+                        * (1.0 + rh.norm_l2() * rhi.norm_l2());
+                (res, &rhi * cross.transpose(), scale)
+            } else {
+                let ri = r.partial_piv_lu().inverse();
+                let cross = &xm * &b + &nm;
+                let res = ad.transpose() * &xm + &xm * &ad - &cross * &ri * cross.transpose() + &q;
+                let scale = q.norm_l2()
+                    + 2.0 * ad.norm_l2() * xm.norm_l2()
+                    + cross.norm_l2().powi(2) * ri.norm_l2();
+                (res, &ri * cross.transpose(), scale)
+            };
+            // a wrong identity leaves a residual of the order of its scale; rounding leaves
+            // about cond·n·ε of it (measured ≤ 1e-13 here): √ε separates the two by orders
+            assert!(
+                res.norm_l2() <= f64::EPSILON.sqrt() * scale,
+                "disc {disc}, case {case}: residual {:e}, scale {scale:e}",
+                res.norm_l2()
+            );
+            // mirrored closed-loop eigenvalues
+            let ev_m = control_common::eig_sorted(&(&ad - &b * &km));
+            for &(re, im) in &sol.closed_loop_eigenvalues {
+                let (mr, mi) = if disc {
+                    let d = re * re + im * im;
+                    (re / d, im / d)
+                } else {
+                    (-re, im)
+                };
+                let close = ev_m.iter().any(|&(r2, i2)| {
+                    ((r2 - mr).powi(2) + (i2 - mi).powi(2)).sqrt()
+                        <= 1e-6 * (1.0 + mr.abs() + mi.abs())
+                });
+                assert!(
+                    close,
+                    "disc {disc}, case {case}: {re} {im}i not mirrored in {ev_m:?}"
+                );
+            }
         }
     }
 }

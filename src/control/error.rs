@@ -102,6 +102,21 @@ pub enum ControlError {
         /// Discrete-time problem.
         discrete: bool,
     },
+    /// The computed X is not resolved from the anti-stabilising solution: the Newton correction
+    /// at X is not small against the gap between the two (see `control::riccati`, separation
+    /// test). The signature of closed-loop eigenvalues on the stability boundary that the
+    /// computed closed loop hides at a small distance.
+    #[error("the stabilising solution is not resolved from the anti-stabilising one: the Newton correction E at the computed X is ρ(Z·E) = {ratio:e} of their gap Z⁻¹ = X₊ − X₋ (quadratic convergence needs ≤ {limit}); the computed closed loop lies {distance:e} from the {} — a problem with closed-loop eigenvalues on the boundary, or one that cannot be told from such at working precision (an undamped mode that the cost does not weight, or a Q with too little weight on it?)", if *.discrete { "unit circle" } else { "imaginary axis" })]
+    NotSeparated {
+        /// ρ(Z·E): spectral radius of the Gramian Z = (X₊ − X₋)⁻¹ times the Newton correction E.
+        ratio: f64,
+        /// The largest accepted ratio.
+        limit: f64,
+        /// Distance of the computed closed-loop eigenvalues from the boundary.
+        distance: f64,
+        /// Discrete-time problem.
+        discrete: bool,
+    },
     /// The computed solution does not stabilise the closed loop.
     #[error("the computed X does not stabilise A − BK: closed-loop eigenvalue {re} + {im}i")]
     NotStabilising {

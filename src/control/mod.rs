@@ -64,11 +64,22 @@
 //! 5. **Checks**: A − BK stable; the distance of its eigenvalues (= the stable eigenvalues of the
 //!    Hamiltonian/pencil) from the stability boundary above 2·n·ε·‖H‖_F (scaled H; DARE: of the
 //!    pencil [L, M]); the refinement's rate test of step 4; relative residual ≤
-//!    `max_relative_residual`. `tests/control_critical.rs` checks critical problems (undamped
-//!    modes unobservable through Q, CARE and DARE, in oblique bases) and solvable neighbours.
-//!    Known gap: with an indefinite Q (`require_psd_q: false`) a critical problem can still be
-//!    accepted — CAREX 11 in 29 of 200 rotated bases, closed loop −1e-6 … −3e-4 ± i, with
-//!    forward-error estimates of 1e-6 … 1e-4 that show it (BENCHMARKS.md, CAREX 11 note).
+//!    `max_relative_residual`; and the **separation test**, which needs no Q̃ ⪰ 0: the
+//!    anti-stabilising solution is X₋ = X₊ − Z⁻¹ with the gain Gramian Z of
+//!    A_cl Z + Z A_clᵀ + G = 0 (DARE: A_cl Z A_clᵀ − Z + B(R + BᵀXB)⁻¹Bᵀ = 0), and the solution is
+//!    refused as `NotSeparated` when the Newton correction E = Ω⁻¹(Res) is not small against
+//!    that gap, ρ(Z·E) > 1/5. On the scalar CARE ρ = t(t + 1)/(2t + 1)² with t the error over
+//!    the gap, so ρ ≈ t in Newton's quadratic regime and ρ → 1/4 on a critical problem (Δ = 0),
+//!    where the computed X's own gap closes with its error; 1/5 is t ≈ 0.62 (`riccati`,
+//!    `SEPARATION_LIMIT`). It is computed on the closed loop's Schur form (two more triangular
+//!    solves), whenever that form is (always below order 100, and with the estimate).
+//!    `tests/control_critical.rs` checks critical problems (undamped modes unobservable through
+//!    Q, CARE and DARE, in oblique bases; CAREX 11 in 3 200 rotated and rescaled bases; critical
+//!    DAREs with indefinite Q) and solvable neighbours. Before the separation test CAREX 11 was
+//!    accepted in 23 of 200 rotated bases and 134 of 3 000 rescaled ones, the critical DAREs in
+//!    58 of 300; now in none, and 1 of 300 (a refinement at its rounding floor with the closed
+//!    loop √ε from the circle, whose certificate holds). A closed loop whose Lyapunov operator
+//!    is singular to working precision is refused as `NotDichotomic`.
 //! 6. **Certificate** in the sense of SLICOT SB02RD (Byers 1985; Kenney & Hewer 1990; Ghavimi &
 //!    Laub 1995): with Ω(Z) = AcᵀZ + ZAc (DARE: AcᵀZAc − Z) on the closed loop Ac = A − BK and
 //!    its real Schur form Ac = U T Uᵀ (computed once per solve), `sep⁻¹` = ‖Ω̃⁻¹‖₁ of the n²×n²
@@ -147,6 +158,7 @@
 //! | `NotPositiveSemidefinite` | a cross weight N too large for R (Q − NR⁻¹Nᵀ indefinite), or a sign slip in Q. |
 //! | `NotStabilisable` | an unstable or marginal mode no actuator reaches (e.g. a rigid-body drift with no force on it); the eigenvalue is named. |
 //! | `NotDichotomic` | an undamped mode invisible to the cost (Q gives it no weight) or unreachable by the inputs: give it weight, damping or an actuator. The reason says what showed it: the sign iteration failed, a closed-loop eigenvalue within the rounding threshold of the boundary, or a refinement converging only linearly. |
+//! | `NotSeparated` | the same causes, hidden by rounding: the computed closed loop sits a little off the boundary, but the solution cannot be told from the anti-stabilising one (ρ(Z·E) > 1/5). Give the mode weight or damping; if it is meant to be lightly damped, weight it more so that the gap to the anti-stabilising solution opens. |
 //! | `NotStabilising` | usually one of the two above at a milder level; check (A, B) and (Q, A). |
 //! | `ResidualTooLarge` | extremely ill-conditioned data (weights spanning many decades): rescale units. |
 //! | `SingularEquation` | Lyapunov/Sylvester with eigenvalues λᵢ + μⱼ = 0 (e.g. an unstable A given to `lyap`). |

@@ -63,6 +63,13 @@ pub struct Certificate {
     pub dichotomy_threshold: f64,
     /// Estimate of ‖Ω⁻¹‖ (1-norm of the closed-loop Lyapunov/Stein operator's inverse, i.e. 1/sep).
     pub inverse_sep_estimate: f64,
+    /// ρ(Z·E): the Newton correction E at X against the gap Z⁻¹ = X₊ − X₋ between the stabilising
+    /// and the anti-stabilising solution (dimensionless, invariant under a change of state
+    /// coordinates; [`SEPARATION_LIMIT`] is the largest accepted, and ρ < 1/4 always holds for
+    /// the scalar equation). Small when X is resolved (≤ 1.3e-4 on every solved CAREX case);
+    /// where it is below the limit the cheaper upper bound ‖Z‖_F‖E‖_F may be reported instead.
+    /// NaN when not computed (orders ≥ 100 without the condition estimate).
+    pub separation: f64,
     /// Newton refinement steps accepted.
     pub refinement_steps: usize,
     /// Matrix sign function iterations.
@@ -852,7 +859,8 @@ fn boundary_distance(h: MatRef<'_, f64>, discrete: bool) -> f64 {
 // ---------------------------------------------------------------------------------------------
 // condition estimation (Hager 1984 / Higham 1988 1-norm estimator on Ω⁻¹)
 
-/// Estimate ‖Ω⁻¹‖₁ and return it with the Newton correction norm ‖Ω⁻¹(Res)‖_F.
+/// Estimate ‖Ω⁻¹‖₁ and return it with the Newton correction Ω̃⁻¹(UᵀRes U) in the Schur basis
+/// (its Frobenius norm is that of Ω⁻¹(Res)).
 ///
 /// As in SLICOT (SB02RD calls SB03QY/SB03SY, which run LAPACK's DLACN2 on the Schur form), the
 /// estimator works on the operator in the closed loop's Schur basis, Ω̃ = (U ⊗ U)ᵀ Ω (U ⊗ U),
@@ -864,14 +872,12 @@ fn estimate_inverse_sep(
     op: &LyapunovOperator,
     n: usize,
     res: MatRef<'_, f64>,
-) -> Result<(f64, f64), ControlError> {
+) -> Result<(f64, Mat<f64>), ControlError> {
     // the correction solve is independent of the estimator's solves: on its own thread when the
     // order makes a thread worth it (the results do not depend on the thread used)
-    let corr_solve = || -> Result<f64, ControlError> {
+    let corr_solve = || -> Result<Mat<f64>, ControlError> {
         let res_t = op.to_schur_basis(res)?;
-        Ok(fro(op
-            .solve_in_schur_basis(res_t.as_ref(), false)?
-            .as_ref()))
+        op.solve_in_schur_basis(res_t.as_ref(), false)
     };
     let (corr, est) = if n >= PARALLEL_ORDER {
         rayon::join(corr_solve, || hager_estimate(op, n))
@@ -927,9 +933,10 @@ fn hager_estimate(op: &LyapunovOperator, n: usize) -> Result<f64, ControlError> 
     Ok(est)
 }
 
-/// Closed-loop eigenvalues, read off the real Schur form of A − BK, and with `estimate` the
-/// Lyapunov (`discrete`: Stein) operator on that Schur form, computed once for the whole
-/// condition estimate.
+/// Closed-loop eigenvalues, read off the real Schur form of A − BK, and the Lyapunov
+/// (`discrete`: Stein) operator on that Schur form, computed once for the whole certificate
+/// (the condition estimate and the separation test); `None` for the operator when no Schur form
+/// was computed (see below).
 ///
 /// One Schur form serves both (it used to be faer's eigenvalue routine for the eigenvalues and
 /// nalgebra's Schur form for the operator: two Hessenberg-QR runs). Both algorithms are
@@ -953,8 +960,7 @@ fn closed_loop(
     let schur = RealSchur::new(acl)?;
     let mut ev = schur.eigenvalues();
     ev.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let op = estimate.then(|| LyapunovOperator::from_schur(schur, discrete));
-    Ok((ev, op))
+    Ok((ev, Some(LyapunovOperator::from_schur(schur, discrete))))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1124,12 +1130,17 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         s.max_relative_residual,
         steps,
     )?;
-    let (cond, ferr, isep) = if let Some(op) = &op {
-        // A − BK = Ã − GX: the operator of the refinement
-        condition_from(op, n, &cur.res, cur.denom, fro(x.as_ref()))?
-    } else {
-        (f64::NAN, f64::NAN, f64::NAN)
-    };
+    // A − BK = Ã − GX: the operator of the refinement
+    let est = certify(
+        op.as_ref(),
+        s.estimate_condition,
+        &cur.res,
+        cur.denom,
+        fro(x.as_ref()),
+        p.g.as_ref(),
+    )
+    .map_err(|e| singular_closed_loop(e, dist, threshold, false))?;
+    check_separation(est.separation, dist, false)?;
     Ok(RiccatiSolution {
         x,
         k,
@@ -1137,11 +1148,12 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         certificate: Certificate {
             relative_residual: cur.rel,
             residual_norm: fro(cur.res.as_ref()),
-            condition_estimate: cond,
-            forward_error_estimate: ferr,
+            condition_estimate: est.cond,
+            forward_error_estimate: est.ferr,
             imaginary_axis_distance: dist,
             dichotomy_threshold: threshold,
-            inverse_sep_estimate: isep,
+            inverse_sep_estimate: est.isep,
+            separation: est.separation,
             refinement_steps: steps,
             sign_iterations: iters,
             scaling: sc,
@@ -1153,21 +1165,156 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
     })
 }
 
-/// κ ≈ ‖Ω⁻¹‖·denom/‖X‖_F, ferr ≈ (‖Ω⁻¹(Res)‖_F + ‖Ω⁻¹‖·γ)/‖X‖_F with the rounding bound
-/// γ = (n + 4)·ε·denom on the computed residual.
-fn condition_from(
-    op: &LyapunovOperator,
-    n: usize,
+/// What the closed loop's Schur form certifies: condition and forward-error estimates (NaN
+/// without the estimate) and the separation ratio (NaN without the Schur form).
+struct Estimates {
+    cond: f64,
+    ferr: f64,
+    isep: f64,
+    separation: f64,
+}
+
+/// The certificate's estimates on the closed loop's operator `op` (None: nothing computed):
+/// with `estimate`, κ ≈ ‖Ω⁻¹‖·denom/‖X‖_F and ferr ≈ (‖Ω⁻¹(Res)‖_F + ‖Ω⁻¹‖·γ)/‖X‖_F with the
+/// rounding bound γ = (n + 4)·ε·denom on the computed residual; always, the separation ratio
+/// ([`separation_ratio`]) of the Newton correction Ω⁻¹(Res) against the gain Gramian's inverse.
+/// `gg` is G = BR⁻¹Bᵀ (CARE) or Ĝ = B(R + BᵀXB)⁻¹Bᵀ (DARE).
+fn certify(
+    op: Option<&LyapunovOperator>,
+    estimate: bool,
     res: &Mat<f64>,
     denom: f64,
     xnorm: f64,
-) -> Result<(f64, f64, f64), ControlError> {
-    let (isep, corr) = estimate_inverse_sep(op, n, res.as_ref())?;
-    let xn = xnorm.max(f64::MIN_POSITIVE);
-    let cond = isep * denom / xn;
-    let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
-    let ferr = (corr + isep * gamma) / xn;
-    Ok((cond, ferr, isep))
+    gg: MatRef<'_, f64>,
+) -> Result<Estimates, ControlError> {
+    let Some(op) = op else {
+        return Ok(Estimates {
+            cond: f64::NAN,
+            ferr: f64::NAN,
+            isep: f64::NAN,
+            separation: f64::NAN,
+        });
+    };
+    let n = res.nrows();
+    let (isep, corr) = if estimate {
+        estimate_inverse_sep(op, n, res.as_ref())?
+    } else {
+        let res_t = op.to_schur_basis(res.as_ref())?;
+        (f64::NAN, op.solve_in_schur_basis(res_t.as_ref(), false)?)
+    };
+    let separation = separation_ratio(op, corr.as_ref(), gg)?;
+    let (cond, ferr) = if estimate {
+        let xn = xnorm.max(f64::MIN_POSITIVE);
+        let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
+        (isep * denom / xn, (fro(corr.as_ref()) + isep * gamma) / xn)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    Ok(Estimates {
+        cond,
+        ferr,
+        isep,
+        separation,
+    })
+}
+
+/// Largest accepted separation ratio ρ(Z·E) ([`separation_ratio`]). Derivation on the scalar
+/// equation, a quadratic F(x) = −g(x − x₊)(x − x₋) with the stabilising root x₊: at x = x₊ + e,
+/// with the gap Δ = x₊ − x₋ and t = e/Δ, the closed loop is a − gx = −g(2e + Δ)/2, so the Gramian
+/// is z = 1/(2e + Δ), Newton's correction is c = e(e + Δ)/(2e + Δ) and its step leaves the error
+/// e·t/(2t + 1). Hence ρ = z·c = t(t + 1)/(2t + 1)²: ≈ t in Newton's quadratic regime, rising
+/// monotonically to its supremum 1/4 as t → ∞ — reached exactly on a critical problem (Δ = 0),
+/// where the computed X's own gap closes with its error and the error only halves per step
+/// (Guo & Lancaster 1998). The limit 1/5 is t² + t = 1, t = (√5 − 1)/2 ≈ 0.62: the error at most
+/// 0.62 of the gap, and the next Newton step would shrink it at least 3.6-fold. On the scalar
+/// DARE ρ = t + O(t²) as well and ρ → 1/4 on a critical problem (checked numerically, a = 1.3,
+/// b = 0.7, r = 1). Measured: every solved CAREX case below 1.3e-4 and DAREX case below 6.6e-5,
+/// 200 seeded random CARE and DARE problems below 1e-3; solvable problems 1e-6 from critical,
+/// refined to their certificate's accuracy, up to 0.12; CAREX 11 (critical) in rotated or
+/// rescaled bases, whenever the sign iteration does not fail, 0.2500; nearly-critical problems
+/// whose refinement stopped in its linear phase (closed loop 3.6–67× too far from the
+/// boundary) 0.23–0.25.
+pub const SEPARATION_LIMIT: f64 = 0.2;
+
+/// ρ(Z·E), or its upper bound ‖Z‖_F‖E‖_F when that is at most [`SEPARATION_LIMIT`], for the
+/// Newton correction E (`corr`, in the Schur basis of the closed loop A_cl = UTUᵀ) and the
+/// Gramian Z of A_cl Z + Z A_clᵀ + G = 0 (CARE) or A_cl Z A_clᵀ − Z + Ĝ = 0 (DARE).
+///
+/// Z is the inverse of the gap between the stabilising solution X₊ and the anti-stabilising
+/// X₋: X₋ = X₊ − Z⁻¹. (CARE: X₊ − X₋ =: Δ solves A_clᵀΔ + ΔA_cl + ΔGΔ = 0, the difference of the
+/// two equations; multiplied by Δ⁻¹ on both sides it is the Lyapunov equation of Z. DARE: the
+/// difference is Δ = A_clᵀ(Δ⁻¹ − Ĝ)⁻¹A_cl by the Woodbury identity, whose inverse is the Stein
+/// equation of Z. Both checked against SciPy's solvers on random problems: the residual at
+/// X₊ − Z⁻¹ is at rounding level and its closed loop has the mirrored eigenvalues.) On the
+/// boundary X₊ and X₋ meet and Z is unbounded; ρ(Z·E) is the correction measured against
+/// the gap, invariant under a change of state coordinates (Z·E ↦ T⁻¹(Z·E)T). Its eigenvalues
+/// are real: Z·E is similar to Z^{1/2}EZ^{1/2}.
+fn separation_ratio(
+    op: &LyapunovOperator,
+    corr: MatRef<'_, f64>,
+    gg: MatRef<'_, f64>,
+) -> Result<f64, ControlError> {
+    let g_t = op.to_schur_basis(gg)?;
+    let z = op.solve_in_schur_basis((-g_t).as_ref(), true)?;
+    let bound = fro(z.as_ref()) * fro(corr);
+    if bound.is_nan() || bound <= SEPARATION_LIMIT {
+        return Ok(bound);
+    }
+    // ρ(Z·E) = ρ(S Sᵀ E) = ρ(Sᵀ E S) with Z = S Sᵀ, S = V·diag(√λ) from Z = VΛVᵀ (Z ⪰ 0 in
+    // exact arithmetic; rounding-level negative eigenvalues are dropped)
+    let zs = sym(z.as_ref());
+    let e = sym(corr);
+    let evd = zs
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| ControlError::NoConvergence {
+            stage: "eigenvalues of the gap Gramian",
+        })?;
+    let (v, lam) = (evd.U(), evd.S());
+    let sq = Mat::from_fn(zs.nrows(), zs.ncols(), |i, j| {
+        v[(i, j)] * lam[j].max(0.0).sqrt()
+    });
+    let m = sym((sq.transpose() * &e * &sq).as_ref());
+    let ev = m
+        .self_adjoint_eigenvalues(Side::Lower)
+        .map_err(|_| ControlError::NoConvergence {
+            stage: "eigenvalues of the gap Gramian",
+        })?;
+    Ok(ev.iter().fold(0.0f64, |a, x| a.max(x.abs())))
+}
+
+/// A singular closed-loop Lyapunov (Stein) operator — eigenvalues with λᵢ + λⱼ ≈ 0 (λᵢλⱼ ≈ 1)
+/// to working precision — means the closed loop cannot be told from one on the boundary.
+fn singular_closed_loop(
+    e: ControlError,
+    distance: f64,
+    threshold: f64,
+    discrete: bool,
+) -> ControlError {
+    match e {
+        ControlError::SingularEquation { .. } => ControlError::NotDichotomic {
+            reason: SINGULAR_CLOSED_LOOP,
+            distance,
+            threshold,
+            discrete,
+        },
+        e => e,
+    }
+}
+
+const SINGULAR_CLOSED_LOOP: &str = "the closed loop's Lyapunov (Stein) operator is singular to \
+     working precision (eigenvalues with λᵢ + λⱼ ≈ 0, resp. λᵢλⱼ ≈ 1)";
+
+/// Refuse a solution whose separation ratio exceeds [`SEPARATION_LIMIT`].
+fn check_separation(separation: f64, distance: f64, discrete: bool) -> Result<(), ControlError> {
+    if separation > SEPARATION_LIMIT {
+        return Err(ControlError::NotSeparated {
+            ratio: separation,
+            limit: SEPARATION_LIMIT,
+            distance,
+            discrete,
+        });
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1412,11 +1559,30 @@ fn dare_core(
         s.max_relative_residual,
         steps,
     )?;
-    let (cond, ferr, isep) = if let Some(op) = &op {
-        condition_from(op, n, &cur.res, cur.denom, fro(x.as_ref()))?
-    } else {
-        (f64::NAN, f64::NAN, f64::NAN)
-    };
+    // Ĝ = B(R + BᵀXB)⁻¹Bᵀ on the caller's data, for the gap Gramian
+    let data = shift.map_or(&p.d, |(orig, _)| orig);
+    let rhat = &data.r + mm(data.b.transpose(), mm(x.as_ref(), data.b.as_ref()).as_ref());
+    let ghat = mm(
+        data.b.as_ref(),
+        sym(rhat.as_ref())
+            .llt(Side::Lower)
+            .map_err(|_| ControlError::NotPositiveDefinite {
+                matrix: "R + BᵀXB",
+                min_eigenvalue: min_sym_eigenvalue(rhat.as_ref()),
+            })?
+            .solve(data.b.transpose())
+            .as_ref(),
+    );
+    let est = certify(
+        op.as_ref(),
+        s.estimate_condition,
+        &cur.res,
+        cur.denom,
+        fro(x.as_ref()),
+        ghat.as_ref(),
+    )
+    .map_err(|e| singular_closed_loop(e, dist, threshold, true))?;
+    check_separation(est.separation, dist, true)?;
     Ok(RiccatiSolution {
         x,
         k,
@@ -1424,11 +1590,12 @@ fn dare_core(
         certificate: Certificate {
             relative_residual: cur.rel,
             residual_norm: fro(cur.res.as_ref()),
-            condition_estimate: cond,
-            forward_error_estimate: ferr,
+            condition_estimate: est.cond,
+            forward_error_estimate: est.ferr,
             imaginary_axis_distance: dist,
             dichotomy_threshold: threshold,
-            inverse_sep_estimate: isep,
+            inverse_sep_estimate: est.isep,
+            separation: est.separation,
             refinement_steps: steps,
             sign_iterations: iters,
             scaling: sc,

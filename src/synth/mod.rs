@@ -372,6 +372,7 @@ pub fn certificate_json(c: &crate::control::Certificate) -> serde_json::Value {
         "imaginary_axis_distance": num(c.imaginary_axis_distance),
         "dichotomy_threshold": num(c.dichotomy_threshold),
         "inverse_sep_estimate": num(c.inverse_sep_estimate),
+        "separation": num(c.separation),
         "refinement_steps": c.refinement_steps,
         "sign_iterations": c.sign_iterations,
         "scaling": num(c.scaling),
