@@ -1137,7 +1137,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         &cur.res,
         cur.denom,
         fro(x.as_ref()),
-        p.g.as_ref(),
+        gain_factor(p.d.b.as_ref(), p.d.r.as_ref(), "R")?.as_ref(),
     )
     .map_err(|e| singular_closed_loop(e, dist, threshold, false))?;
     check_separation(est.separation, dist, false)?;
@@ -1178,14 +1178,15 @@ struct Estimates {
 /// with `estimate`, κ ≈ ‖Ω⁻¹‖·denom/‖X‖_F and ferr ≈ (‖Ω⁻¹(Res)‖_F + ‖Ω⁻¹‖·γ)/‖X‖_F with the
 /// rounding bound γ = (n + 4)·ε·denom on the computed residual; always, the separation ratio
 /// ([`separation_ratio`]) of the Newton correction Ω⁻¹(Res) against the gain Gramian's inverse.
-/// `gg` is G = BR⁻¹Bᵀ (CARE) or Ĝ = B(R + BᵀXB)⁻¹Bᵀ (DARE).
+/// `gf` is the factor F of G = FFᵀ = BR⁻¹Bᵀ (CARE) or Ĝ = B(R + BᵀXB)⁻¹Bᵀ (DARE)
+/// ([`gain_factor`]).
 fn certify(
     op: Option<&LyapunovOperator>,
     estimate: bool,
     res: &Mat<f64>,
     denom: f64,
     xnorm: f64,
-    gg: MatRef<'_, f64>,
+    gf: MatRef<'_, f64>,
 ) -> Result<Estimates, ControlError> {
     let Some(op) = op else {
         return Ok(Estimates {
@@ -1202,7 +1203,7 @@ fn certify(
         let res_t = op.to_schur_basis(res.as_ref())?;
         (f64::NAN, op.solve_in_schur_basis(res_t.as_ref(), false)?)
     };
-    let separation = separation_ratio(op, corr.as_ref(), gg)?;
+    let separation = separation_ratio(op, corr.as_ref(), gf)?;
     let (cond, ferr) = if estimate {
         let xn = xnorm.max(f64::MIN_POSITIVE);
         let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
@@ -1252,9 +1253,11 @@ pub const SEPARATION_LIMIT: f64 = 0.2;
 fn separation_ratio(
     op: &LyapunovOperator,
     corr: MatRef<'_, f64>,
-    gg: MatRef<'_, f64>,
+    gf: MatRef<'_, f64>,
 ) -> Result<f64, ControlError> {
-    let g_t = op.to_schur_basis(gg)?;
+    // UᵀGU = (UᵀF)(UᵀF)ᵀ: 2n²m flops instead of 4n³
+    let uf = mm(op.schur().u.transpose(), gf);
+    let g_t = mm(uf.as_ref(), uf.transpose());
     let z = op.solve_in_schur_basis((-g_t).as_ref(), true)?;
     let bound = fro(z.as_ref()) * fro(corr);
     if bound.is_nan() || bound <= SEPARATION_LIMIT {
@@ -1303,6 +1306,29 @@ fn singular_closed_loop(
 
 const SINGULAR_CLOSED_LOOP: &str = "the closed loop's Lyapunov (Stein) operator is singular to \
      working precision (eigenvalues with λᵢ + λⱼ ≈ 0, resp. λᵢλⱼ ≈ 1)";
+
+/// F = B L⁻ᵀ for the Cholesky factor L of the (symmetrised) weight W = LLᵀ, so that
+/// F Fᵀ = B W⁻¹ Bᵀ. `name` names W in the error when it is not positive definite.
+fn gain_factor(
+    b: MatRef<'_, f64>,
+    w: MatRef<'_, f64>,
+    name: &'static str,
+) -> Result<Mat<f64>, ControlError> {
+    let ws = sym(w);
+    let llt = ws
+        .llt(Side::Lower)
+        .map_err(|_| ControlError::NotPositiveDefinite {
+            matrix: name,
+            min_eigenvalue: min_sym_eigenvalue(ws.as_ref()),
+        })?;
+    let mut ft = b.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+        llt.L(),
+        ft.as_mut(),
+        faer::Par::Seq,
+    );
+    Ok(ft.transpose().to_owned())
+}
 
 /// Refuse a solution whose separation ratio exceeds [`SEPARATION_LIMIT`].
 fn check_separation(separation: f64, distance: f64, discrete: bool) -> Result<(), ControlError> {
@@ -1562,17 +1588,7 @@ fn dare_core(
     // Ĝ = B(R + BᵀXB)⁻¹Bᵀ on the caller's data, for the gap Gramian
     let data = shift.map_or(&p.d, |(orig, _)| orig);
     let rhat = &data.r + mm(data.b.transpose(), mm(x.as_ref(), data.b.as_ref()).as_ref());
-    let ghat = mm(
-        data.b.as_ref(),
-        sym(rhat.as_ref())
-            .llt(Side::Lower)
-            .map_err(|_| ControlError::NotPositiveDefinite {
-                matrix: "R + BᵀXB",
-                min_eigenvalue: min_sym_eigenvalue(rhat.as_ref()),
-            })?
-            .solve(data.b.transpose())
-            .as_ref(),
-    );
+    let ghat = gain_factor(data.b.as_ref(), rhat.as_ref(), "R + BᵀXB")?;
     let est = certify(
         op.as_ref(),
         s.estimate_condition,
