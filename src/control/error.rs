@@ -105,8 +105,8 @@ pub enum ControlError {
     /// The computed X is not resolved from the anti-stabilising solution: the Newton correction
     /// at X is not small against the gap between the two (see `control::riccati`, separation
     /// test). The signature of closed-loop eigenvalues on the stability boundary that the
-    /// computed closed loop hides at a small distance.
-    #[error("the stabilising solution is not resolved from the anti-stabilising one: the Newton correction E at the computed X is ρ(Z·E) = {ratio:e} of their gap Z⁻¹ = X₊ − X₋ (quadratic convergence needs ≤ {limit}); the computed closed loop lies {distance:e} from the {} — a problem with closed-loop eigenvalues on the boundary, or one that cannot be told from such at working precision (an undamped mode that the cost does not weight, or a Q with too little weight on it?)", if *.discrete { "unit circle" } else { "imaginary axis" })]
+    /// computed closed loop hides at a small distance, or of an X too inaccurate to certify.
+    #[error("the stabilising solution is not resolved from the anti-stabilising one: the Newton correction E at the computed X is ρ(Z·E) = {ratio:e} of their gap Z⁻¹ = X₊ − X₋ (quadratic convergence needs ≤ {limit}); the computed closed loop lies {distance:e} from the {} — a problem with closed-loop eigenvalues on the boundary or one that cannot be told from such at working precision (an undamped mode that the cost does not weight, or a Q with too little weight on it?), or a computed X too inaccurate to be certified as the stabilising solution (badly scaled coordinates?)", if *.discrete { "unit circle" } else { "imaginary axis" })]
     NotSeparated {
         /// ρ(Z·E): spectral radius of the Gramian Z = (X₊ − X₋)⁻¹ times the Newton correction E.
         ratio: f64,

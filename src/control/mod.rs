@@ -77,9 +77,21 @@
 //!    Q, CARE and DARE, in oblique bases; CAREX 11 in 3 200 rotated and rescaled bases; critical
 //!    DAREs with indefinite Q) and solvable neighbours. Before the separation test CAREX 11 was
 //!    accepted in 23 of 200 rotated bases and 134 of 3 000 rescaled ones, the critical DAREs in
-//!    58 of 300; now in none, and 1 of 300 (a refinement at its rounding floor with the closed
-//!    loop √ε from the circle, whose certificate holds). A closed loop whose Lyapunov operator
-//!    is singular to working precision is refused as `NotDichotomic`.
+//!    58 of 300; now in 1 of 3 200 and 1 of 300. A closed loop whose Lyapunov operator is
+//!    singular to working precision is refused as `NotDichotomic`.
+//!    **Limit (known gap):** a critical problem whose refinement reaches the rounding floor is
+//!    the stabilising solution of a problem within rounding of it, with the closed loop about
+//!    √ε (relative) from the boundary, and ρ(Z·E) is then rounding noise, anywhere below 1/4:
+//!    such solutions can be accepted (those two above; an independent review found 16 of 4 400
+//!    exactly critical integer problems with indefinite Q and 83 of 4 000 with Q ⪰ 0 and
+//!    unobservable boundary modes), each with a forward-error estimate that holds (no case
+//!    understated its error by more than 10×). The other way round, nearly critical problems
+//!    whose true closed loop moves by 3–50 % under a 4-ulp change of the data are refused as
+//!    `NotSeparated` (review: 56 of 300 in a stiff, near-critical family with Q ≻ 0 and
+//!    κ(T) ≤ 1e3; 54 after the factored residual): they cannot be told from critical ones in
+//!    double precision. The CARE residual forms its quadratic term as (XF)(XF)ᵀ, G = FFᵀ: from
+//!    the explicit G its rounding noise alone refused well-posed problems (review: CAREX 17 in
+//!    bases with κ(T) = 100, 8 of 10; now 0 of 10, and 1 of 10 at κ(T) = 1e3).
 //! 6. **Certificate** in the sense of SLICOT SB02RD (Byers 1985; Kenney & Hewer 1990; Ghavimi &
 //!    Laub 1995): with Ω(Z) = AcᵀZ + ZAc (DARE: AcᵀZAc − Z) on the closed loop Ac = A − BK and
 //!    its real Schur form Ac = U T Uᵀ (computed once per solve), `sep⁻¹` = ‖Ω̃⁻¹‖₁ of the n²×n²

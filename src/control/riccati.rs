@@ -65,10 +65,10 @@ pub struct Certificate {
     pub inverse_sep_estimate: f64,
     /// ρ(Z·E): the Newton correction E at X against the gap Z⁻¹ = X₊ − X₋ between the stabilising
     /// and the anti-stabilising solution (dimensionless, invariant under a change of state
-    /// coordinates; [`SEPARATION_LIMIT`] is the largest accepted, and ρ < 1/4 always holds for
-    /// the scalar equation). Small when X is resolved (≤ 1.3e-4 on every solved CAREX case);
-    /// where it is below the limit the cheaper upper bound ‖Z‖_F‖E‖_F may be reported instead.
-    /// NaN when not computed (orders ≥ 100 without the condition estimate).
+    /// coordinates; [`SEPARATION_LIMIT`] is the largest accepted). Small when X is resolved
+    /// (≤ 1.3e-4 on every solved CAREX case); below 1e-3 the cheaper upper bound ‖Z‖_F‖E‖_F
+    /// may be reported instead. NaN when not computed (orders ≥ 100 without the condition
+    /// estimate).
     pub separation: f64,
     /// Newton refinement steps accepted.
     pub refinement_steps: usize,
@@ -252,6 +252,9 @@ struct Reduced {
     at: Mat<f64>,
     qt: Mat<f64>,
     g: Mat<f64>,
+    /// The gain factor F = BL⁻ᵀ (R = LLᵀ), G = FFᵀ: the CARE residual's quadratic term is formed
+    /// as (XF)(XF)ᵀ.
+    f: Mat<f64>,
 }
 
 fn validate(
@@ -308,6 +311,7 @@ fn validate(
         })?;
     let rinv_bt = llt.solve(b.transpose());
     let g = sym(mm(b, rinv_bt.as_ref()).as_ref());
+    let f = lower_factor_solve(&llt, b);
     let (at, qt, nt) = match nmat {
         None => (a.to_owned(), q.clone(), None),
         Some(nm) => {
@@ -339,6 +343,7 @@ fn validate(
         at,
         qt,
         g,
+        f,
     })
 }
 
@@ -699,10 +704,14 @@ struct CareResidual {
 }
 
 fn care_residual(p: &Reduced, x: MatRef<'_, f64>) -> CareResidual {
-    // X symmetric: ÃᵀX = (XÃ)ᵀ
+    // X symmetric: ÃᵀX = (XÃ)ᵀ; XGX = (XF)(XF)ᵀ with G = FFᵀ. Formed from the explicit G as
+    // (XG)X, its rounding error grew with ‖X‖‖G‖‖X‖ instead of ‖XF‖², and where X and G are
+    // large in different directions that noise alone, through the separation test's Newton
+    // correction, refused well-posed problems (review: CAREX 17 in bases with κ(T) = 100,
+    // ρ(Z·E) = 0.2 … 2.8 from the noise, 1e-5 with the factored form)
     let xa = mm(x, p.at.as_ref());
-    let xg = mm(x, p.g.as_ref());
-    let xgx = mm(xg.as_ref(), x);
+    let xf = mm(x, p.f.as_ref());
+    let xgx = mm(xf.as_ref(), xf.transpose());
     let res = sym((xa.transpose() + &xa - &xgx + &p.qt).as_ref());
     let xn = fro(x);
     let denom = fro(p.qt.as_ref()) + 2.0 * fro(p.at.as_ref()) * xn + fro(p.g.as_ref()) * xn * xn;
@@ -1137,7 +1146,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         &cur.res,
         cur.denom,
         fro(x.as_ref()),
-        gain_factor(p.d.b.as_ref(), p.d.r.as_ref(), "R")?.as_ref(),
+        p.f.as_ref(),
     )
     .map_err(|e| singular_closed_loop(e, dist, threshold, false))?;
     check_separation(est.separation, dist, false)?;
@@ -1223,13 +1232,15 @@ fn certify(
 /// equation, a quadratic F(x) = −g(x − x₊)(x − x₋) with the stabilising root x₊: at x = x₊ + e,
 /// with the gap Δ = x₊ − x₋ and t = e/Δ, the closed loop is a − gx = −g(2e + Δ)/2, so the Gramian
 /// is z = 1/(2e + Δ), Newton's correction is c = e(e + Δ)/(2e + Δ) and its step leaves the error
-/// e·t/(2t + 1). Hence ρ = z·c = t(t + 1)/(2t + 1)²: ≈ t in Newton's quadratic regime, rising
-/// monotonically to its supremum 1/4 as t → ∞ — reached exactly on a critical problem (Δ = 0),
-/// where the computed X's own gap closes with its error and the error only halves per step
-/// (Guo & Lancaster 1998). The limit 1/5 is t² + t = 1, t = (√5 − 1)/2 ≈ 0.62: the error at most
-/// 0.62 of the gap, and the next Newton step would shrink it at least 3.6-fold. On the scalar
-/// DARE ρ = t + O(t²) as well and ρ → 1/4 on a critical problem (checked numerically, a = 1.3,
-/// b = 0.7, r = 1). Measured: every solved CAREX case below 1.3e-4 and DAREX case below 6.6e-5,
+/// e·t/(2t + 1). Hence ρ = z·c = t(t + 1)/(2t + 1)²: ≈ |t| in Newton's quadratic regime; for
+/// errors away from x₋ (t > 0) it rises monotonically to its supremum 1/4 as t → ∞ — reached
+/// exactly on a critical problem (Δ = 0), where the computed X's own gap closes with its error
+/// and the error only halves per step (Guo & Lancaster 1998). The limit 1/5 is then t² + t = 1,
+/// t = (√5 − 1)/2 ≈ 0.62: the error at most 0.62 of the gap, and the next Newton step would
+/// shrink it at least 3.6-fold; for errors towards x₋ (−1/2 < t < 0) ρ is unbounded and the
+/// limit is reached at |t| ≈ 0.13. On the scalar DARE ρ = t + O(t²) as well, the limit is
+/// reached at |t| ≈ 0.25–0.28, and ρ → 1/4 on a critical problem (checked numerically, a = 1.3,
+/// b = 0.7, r = 1, and by an independent review), while on a solvable one ρ → 1 as t → ∞. Measured: every solved CAREX case below 1.3e-4 and DAREX case below 6.6e-5,
 /// 200 seeded random CARE and DARE problems below 1e-3; solvable problems 1e-6 from critical,
 /// refined to their certificate's accuracy, up to 0.12; CAREX 11 (critical) in rotated or
 /// rescaled bases, whenever the sign iteration does not fail, 0.2500; nearly-critical problems
@@ -1237,7 +1248,13 @@ fn certify(
 /// boundary) 0.23–0.25.
 pub const SEPARATION_LIMIT: f64 = 0.2;
 
-/// ρ(Z·E), or its upper bound ‖Z‖_F‖E‖_F when that is at most [`SEPARATION_LIMIT`], for the
+/// Bound ‖Z‖_F‖E‖_F above which ρ(Z·E) itself is computed (two symmetric eigenvalue problems
+/// of order n); below it the bound is reported. The bound can exceed ρ by orders of magnitude
+/// (review: 0.19 against ρ ≈ 1e-7 on a random n = 20 problem), so a reported value ≥ 1e-3 is
+/// always ρ itself.
+const EXACT_SEPARATION_FROM: f64 = 1e-3;
+
+/// ρ(Z·E), or its upper bound ‖Z‖_F‖E‖_F when that is at most [`EXACT_SEPARATION_FROM`], for the
 /// Newton correction E (`corr`, in the Schur basis of the closed loop A_cl = UTUᵀ) and the
 /// Gramian Z of A_cl Z + Z A_clᵀ + G = 0 (CARE) or A_cl Z A_clᵀ − Z + Ĝ = 0 (DARE).
 ///
@@ -1260,7 +1277,7 @@ fn separation_ratio(
     let g_t = mm(uf.as_ref(), uf.transpose());
     let z = op.solve_in_schur_basis((-g_t).as_ref(), true)?;
     let bound = fro(z.as_ref()) * fro(corr);
-    if bound.is_nan() || bound <= SEPARATION_LIMIT {
+    if bound.is_nan() || bound <= EXACT_SEPARATION_FROM {
         return Ok(bound);
     }
     // ρ(Z·E) = ρ(S Sᵀ E) = ρ(Sᵀ E S) with Z = S Sᵀ, S = V·diag(√λ) from Z = VΛVᵀ (Z ⪰ 0 in
@@ -1321,13 +1338,18 @@ fn gain_factor(
             matrix: name,
             min_eigenvalue: min_sym_eigenvalue(ws.as_ref()),
         })?;
+    Ok(lower_factor_solve(&llt, b))
+}
+
+/// B L⁻ᵀ for the Cholesky factorization W = LLᵀ (so that (BL⁻ᵀ)(BL⁻ᵀ)ᵀ = BW⁻¹Bᵀ).
+fn lower_factor_solve(llt: &faer::linalg::solvers::Llt<f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let mut ft = b.transpose().to_owned();
     faer::linalg::triangular_solve::solve_lower_triangular_in_place(
         llt.L(),
         ft.as_mut(),
         faer::Par::Seq,
     );
-    Ok(ft.transpose().to_owned())
+    ft.transpose().to_owned()
 }
 
 /// Refuse a solution whose separation ratio exceeds [`SEPARATION_LIMIT`].
