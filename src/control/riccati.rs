@@ -881,19 +881,37 @@ fn estimate_inverse_sep(
     op: &LyapunovOperator,
     n: usize,
     res: MatRef<'_, f64>,
-) -> Result<(f64, Mat<f64>), ControlError> {
-    // the correction solve is independent of the estimator's solves: on its own thread when the
-    // order makes a thread worth it (the results do not depend on the thread used)
-    let corr_solve = || -> Result<Mat<f64>, ControlError> {
-        let res_t = op.to_schur_basis(res)?;
-        op.solve_in_schur_basis(res_t.as_ref(), false)
-    };
-    let (corr, est) = if n >= PARALLEL_ORDER {
-        rayon::join(corr_solve, || hager_estimate(op, n))
+    gf: MatRef<'_, f64>,
+) -> Result<(f64, Mat<f64>, Mat<f64>), ControlError> {
+    // the correction and gap-Gramian solves are independent of the estimator's solves: on their
+    // own thread when the order makes a thread worth it (the results do not depend on the
+    // thread used)
+    let (cz, est) = if n >= PARALLEL_ORDER {
+        rayon::join(
+            || correction_and_gramian(op, res, gf),
+            || hager_estimate(op, n),
+        )
     } else {
-        (corr_solve(), hager_estimate(op, n))
+        (correction_and_gramian(op, res, gf), hager_estimate(op, n))
     };
-    Ok((est?, corr?))
+    let (corr, z) = cz?;
+    Ok((est?, corr, z))
+}
+
+/// The Newton correction Ω̃⁻¹(UᵀRes U) and the gap Gramian Z̃ of T Z̃ + Z̃ Tᵀ + UᵀGU = 0 (DARE:
+/// T Z̃ Tᵀ − Z̃ + UᵀĜU = 0), both in the closed loop's Schur basis ([`separation_ratio`]); `gf`
+/// is the factor F of G = FFᵀ, so UᵀGU = (UᵀF)(UᵀF)ᵀ costs 2n²m flops instead of 4n³.
+fn correction_and_gramian(
+    op: &LyapunovOperator,
+    res: MatRef<'_, f64>,
+    gf: MatRef<'_, f64>,
+) -> Result<(Mat<f64>, Mat<f64>), ControlError> {
+    let res_t = op.to_schur_basis(res)?;
+    let corr = op.solve_in_schur_basis(res_t.as_ref(), false)?;
+    let uf = mm(op.schur().u.transpose(), gf);
+    let g_t = mm(uf.as_ref(), uf.transpose());
+    let z = op.solve_in_schur_basis((-g_t).as_ref(), true)?;
+    Ok((corr, z))
 }
 
 /// Order from which the independent parts of the condition estimate (the correction solve and
@@ -1206,13 +1224,13 @@ fn certify(
         });
     };
     let n = res.nrows();
-    let (isep, corr) = if estimate {
-        estimate_inverse_sep(op, n, res.as_ref())?
+    let (isep, corr, z) = if estimate {
+        estimate_inverse_sep(op, n, res.as_ref(), gf)?
     } else {
-        let res_t = op.to_schur_basis(res.as_ref())?;
-        (f64::NAN, op.solve_in_schur_basis(res_t.as_ref(), false)?)
+        let (corr, z) = correction_and_gramian(op, res.as_ref(), gf)?;
+        (f64::NAN, corr, z)
     };
-    let separation = separation_ratio(op, corr.as_ref(), gf)?;
+    let separation = separation_ratio(z.as_ref(), corr.as_ref())?;
     let (cond, ferr) = if estimate {
         let xn = xnorm.max(f64::MIN_POSITIVE);
         let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
@@ -1255,8 +1273,9 @@ pub const SEPARATION_LIMIT: f64 = 0.2;
 const EXACT_SEPARATION_FROM: f64 = 1e-3;
 
 /// ρ(Z·E), or its upper bound ‖Z‖_F‖E‖_F when that is at most [`EXACT_SEPARATION_FROM`], for the
-/// Newton correction E (`corr`, in the Schur basis of the closed loop A_cl = UTUᵀ) and the
-/// Gramian Z of A_cl Z + Z A_clᵀ + G = 0 (CARE) or A_cl Z A_clᵀ − Z + Ĝ = 0 (DARE).
+/// Newton correction E (`corr`) and the Gramian Z (`z`) of A_cl Z + Z A_clᵀ + G = 0 (CARE) or
+/// A_cl Z A_clᵀ − Z + Ĝ = 0 (DARE), both in the Schur basis of the closed loop A_cl = UTUᵀ
+/// ([`correction_and_gramian`]; ρ is the same in either basis).
 ///
 /// Z is the inverse of the gap between the stabilising solution X₊ and the anti-stabilising
 /// X₋: X₋ = X₊ − Z⁻¹. (CARE: X₊ − X₋ =: Δ solves A_clᵀΔ + ΔA_cl + ΔGΔ = 0, the difference of the
@@ -1267,22 +1286,14 @@ const EXACT_SEPARATION_FROM: f64 = 1e-3;
 /// boundary X₊ and X₋ meet and Z is unbounded; ρ(Z·E) is the correction measured against
 /// the gap, invariant under a change of state coordinates (Z·E ↦ T⁻¹(Z·E)T). Its eigenvalues
 /// are real: Z·E is similar to Z^{1/2}EZ^{1/2}.
-fn separation_ratio(
-    op: &LyapunovOperator,
-    corr: MatRef<'_, f64>,
-    gf: MatRef<'_, f64>,
-) -> Result<f64, ControlError> {
-    // UᵀGU = (UᵀF)(UᵀF)ᵀ: 2n²m flops instead of 4n³
-    let uf = mm(op.schur().u.transpose(), gf);
-    let g_t = mm(uf.as_ref(), uf.transpose());
-    let z = op.solve_in_schur_basis((-g_t).as_ref(), true)?;
-    let bound = fro(z.as_ref()) * fro(corr);
+fn separation_ratio(z: MatRef<'_, f64>, corr: MatRef<'_, f64>) -> Result<f64, ControlError> {
+    let bound = fro(z) * fro(corr);
     if bound.is_nan() || bound <= EXACT_SEPARATION_FROM {
         return Ok(bound);
     }
     // ρ(Z·E) = ρ(S Sᵀ E) = ρ(Sᵀ E S) with Z = S Sᵀ, S = V·diag(√λ) from Z = VΛVᵀ (Z ⪰ 0 in
     // exact arithmetic; rounding-level negative eigenvalues are dropped)
-    let zs = sym(z.as_ref());
+    let zs = sym(z);
     let e = sym(corr);
     let evd = zs
         .self_adjoint_eigen(Side::Lower)
