@@ -82,14 +82,17 @@
 //!    **Limit (known gap):** a critical problem whose refinement reaches the rounding floor is
 //!    the stabilising solution of a problem within rounding of it, with the closed loop about
 //!    √ε (relative) from the boundary, and ρ(Z·E) is then rounding noise, anywhere below 1/4:
-//!    such solutions can be accepted (those two above; an independent review found 16 of 4 400
-//!    exactly critical integer problems with indefinite Q and 83 of 4 000 with Q ⪰ 0 and
-//!    unobservable boundary modes), each with a forward-error estimate that holds (no case
+//!    such solutions can be accepted (those two above; with an independent review's generators,
+//!    after the factored residual below: 4 of 2 200 exactly critical integer problems with
+//!    indefinite Q, 29 of 2 000 with Q ⪰ 0 and unobservable boundary modes, closed loops
+//!    1e-8 … 2e-6 from the boundary), each with a forward-error estimate that holds (no case
 //!    understated its error by more than 10×). The other way round, nearly critical problems
 //!    whose true closed loop moves by 3–50 % under a 4-ulp change of the data are refused as
-//!    `NotSeparated` (review: 56 of 300 in a stiff, near-critical family with Q ≻ 0 and
-//!    κ(T) ≤ 1e3; 54 after the factored residual): they cannot be told from critical ones in
-//!    double precision. The CARE residual forms its quadratic term as (XF)(XF)ᵀ, G = FFᵀ: from
+//!    `NotSeparated` (54 of 300 in the review's stiff, near-critical family with Q ≻ 0 and
+//!    κ(T) ≤ 1e3; 15 of 720 with an unweighted lightly damped mode; 77 of 6 820 exact 3×3
+//!    problems, nearly all within an ulp of critical): they cannot be told from critical ones
+//!    in double precision. Its family with Q = εI or εCᵀC (ε = 1e-16 … 1e-4, n ≤ 20) is solved
+//!    in 600 of 600, largest ρ 6.8e-4. The CARE residual forms its quadratic term as (XF)(XF)ᵀ, G = FFᵀ: from
 //!    the explicit G its rounding noise alone refused well-posed problems (review: CAREX 17 in
 //!    bases with κ(T) = 100, 8 of 10; now 0 of 10, and 1 of 10 at κ(T) = 1e3).
 //! 6. **Certificate** in the sense of SLICOT SB02RD (Byers 1985; Kenney & Hewer 1990; Ghavimi &
