@@ -1246,7 +1246,7 @@ fn certify(
     })
 }
 
-/// Largest accepted separation ratio ρ(Z·E) ([`separation_ratio`]). Derivation on the scalar
+/// Largest accepted separation ratio ρ(Z·E) ([`Certificate::separation`]). Derivation on the scalar
 /// equation, a quadratic F(x) = −g(x − x₊)(x − x₋) with the stabilising root x₊: at x = x₊ + e,
 /// with the gap Δ = x₊ − x₋ and t = e/Δ, the closed loop is a − gx = −g(2e + Δ)/2, so the Gramian
 /// is z = 1/(2e + Δ), Newton's correction is c = e(e + Δ)/(2e + Δ) and its step leaves the error
