@@ -427,3 +427,63 @@ fn gap_gramian_gives_the_anti_stabilising_solution() {
         }
     }
 }
+
+/// A well-posed problem must not be refused as not separated in ill-conditioned coordinates:
+/// CAREX 17 (BB01AD 4.1, n = 21, closed loop 0.075 from the axis) in bases
+/// T = U·diag(10^(2k/20))·V (U, V orthogonal from seeded random symmetric matrices, κ(T) = 100),
+/// A′ = T⁻¹AT, B′ = T⁻¹B, Q′ = TᵀQT. With the CARE residual's quadratic term formed from the
+/// explicit G as (XG)X, its rounding noise alone gave the separation test ρ(Z·E) = 0.2 … 2.8 and
+/// an independent review found 8 of 10 such bases refused; formed as (XF)(XF)ᵀ, G = FFᵀ, ρ is
+/// about 1e-5. Each solve must succeed with the closed loop as far from the axis as in the
+/// standard basis (to 1e-3 relative: the eigenvalues are similarity invariant, and CAREX 17's
+/// computed X carries a relative error up to about 1e-4 in such bases, measured by the review).
+#[test]
+fn carex17_in_ill_conditioned_bases_is_solved() {
+    let p = skyhook::control::benchmarks::carex(17).unwrap().unwrap();
+    let n = p.a.nrows();
+    let s = RiccatiSettings::default();
+    let d0 = solve_care(
+        p.a.as_ref(),
+        p.b.as_ref(),
+        p.q.as_ref(),
+        p.r.as_ref(),
+        None,
+        &s,
+    )
+    .unwrap()
+    .certificate
+    .imaginary_axis_distance;
+    let mut seed = 17u64;
+    let orthogonal = |seed: &mut u64| {
+        let m = Mat::<f64>::from_fn(n, n, |_, _| lcg(seed));
+        (&m + m.transpose())
+            .self_adjoint_eigen(faer::Side::Lower)
+            .unwrap()
+            .U()
+            .to_owned()
+    };
+    for k in 0..10 {
+        let u = orthogonal(&mut seed);
+        let v = orthogonal(&mut seed);
+        let d = Mat::<f64>::from_fn(n, n, |i, j| {
+            if i == j {
+                10f64.powf(2.0 * i as f64 / (n - 1) as f64)
+            } else {
+                0.0
+            }
+        });
+        let t = &u * d * &v;
+        let ti = t.partial_piv_lu().inverse();
+        let a = &ti * &p.a * &t;
+        let b = &ti * &p.b;
+        let q = t.transpose() * &p.q * &t;
+        let q = (&q + q.transpose()) * 0.5;
+        let sol = solve_care(a.as_ref(), b.as_ref(), q.as_ref(), p.r.as_ref(), None, &s)
+            .unwrap_or_else(|e| panic!("basis {k}: {e}"));
+        let dist = sol.certificate.imaginary_axis_distance;
+        assert!(
+            (dist - d0).abs() <= 1e-3 * d0,
+            "basis {k}: distance {dist:e}, standard basis {d0:e}"
+        );
+    }
+}
