@@ -170,10 +170,12 @@ fn carex_collection() {
         let (mut row, r) = run_one(&p, false);
         if k == 20 {
             // BB01AD 4.4 (rotating axle, n = 421; SciPy: known failure). Refused. A is Hurwitz by
-            // its computed eigenvalues, but ‖A‖_F ≈ 6e11: to their accuracy 2n·ε·‖A‖_F·κ(λ) the
-            // lightly damped mode λ ≈ −0.034 ± 42749i is on the imaginary axis, and B does not
-            // reach it (σ_min([A − λI, B]) ≈ 5e-8, relative 1e-19). The PBH diagnosis names that
-            // mode; the reported margin must cover its real part.
+            // its computed eigenvalues, but ‖A‖_F ≈ 6e11, and the closed loop's lightly damped
+            // modes (−0.016 ± 18 081i) lie within the dichotomy threshold 2n·ε·‖H‖_F ≈ 0.16 of
+            // the axis. The PBH diagnosis, on the balanced pair, finds (A, B) stabilisable: the
+            // nearly unreachable mode −0.034 ± 42 749i (σ_min([A − λI, B]) relative 1e-12
+            // balanced) is stable to the balanced accuracy of its computed value (before the
+            // balancing it was reported as not stabilisable, its margin set by ‖A‖_F).
             let max_re =
                 p.a.eigenvalues()
                     .expect("eigenvalues of A")
@@ -185,12 +187,12 @@ fn carex_collection() {
                 "CAREX 20: A is not Hurwitz (max Re λ = {max_re})"
             );
             assert!(
-                matches!(r, Err(ControlError::NotStabilisable { re, margin, .. }) if re < 0.0 && re >= -margin),
+                matches!(r, Err(ControlError::NotDichotomic { distance, threshold, .. }) if distance <= threshold),
                 "CAREX 20: {:?} (the refusal changed: update BENCHMARKS.md)",
                 r.as_ref().err()
             );
             row.verdict =
-                "refused: NotStabilisable — a mode on the axis to working precision (see note)"
+                "refused: NotDichotomic — closed-loop modes within the rounding threshold of the axis (see note)"
                     .into();
         } else if k == 11 {
             // BB01AD 2.5 with SciPy's ε = 0: the unique symmetric solution X = [[2, 1], [1, 1]]

@@ -487,3 +487,49 @@ fn carex17_in_ill_conditioned_bases_is_solved() {
         );
     }
 }
+
+/// The PBH diagnosis must not depend on the scaling of the states (an independent review's
+/// finding): an undamped mode (rotation, DARE; ±0.7i, CARE) that B = [1, 0.3, 1]ᵀ reaches but
+/// Q = e₃e₃ᵀ does not weight, beside a stable mode, in states scaled by D = diag(s, 1, 1/s).
+/// Critical, so refused; before the diagnosis ran on the balanced pair, s = 1e3 … 1e5 gave
+/// `NotStabilisable` naming the undamped mode as uncontrollable (σ_min([A − λI, B]) = 1.2e-6
+/// against a threshold of 1.8e-5 at s = 1e3), a false diagnosis. Now never `NotStabilisable`.
+#[test]
+fn pbh_diagnosis_does_not_depend_on_state_scaling() {
+    let th: f64 = 0.7;
+    let b0 = Mat::<f64>::from_fn(3, 1, |i, _| [1.0, 0.3, 1.0][i]);
+    let q0 = Mat::<f64>::from_fn(3, 3, |i, j| if i == 2 && j == 2 { 1.0 } else { 0.0 });
+    let r = Mat::<f64>::identity(1, 1);
+    let s = RiccatiSettings::default();
+    for disc in [false, true] {
+        let a0 = if disc {
+            Mat::<f64>::from_fn(3, 3, |i, j| {
+                [
+                    [th.cos(), -th.sin(), 0.3],
+                    [th.sin(), th.cos(), 0.2],
+                    [0.0, 0.0, 0.5],
+                ][i][j]
+            })
+        } else {
+            Mat::<f64>::from_fn(3, 3, |i, j| {
+                [[0.0, -th, 0.3], [th, 0.0, 0.2], [0.0, 0.0, -0.5]][i][j]
+            })
+        };
+        for sc in [1.0, 1e2, 1e3, 1e4, 1e5] {
+            let dg = [sc, 1.0, 1.0 / sc];
+            let a = Mat::<f64>::from_fn(3, 3, |i, j| a0[(i, j)] * dg[j] / dg[i]);
+            let b = Mat::<f64>::from_fn(3, 1, |i, j| b0[(i, j)] / dg[i]);
+            let q = Mat::<f64>::from_fn(3, 3, |i, j| q0[(i, j)] * dg[i] * dg[j]);
+            let res = if disc {
+                solve_dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &s)
+            } else {
+                solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &s)
+            };
+            assert!(
+                refused(&res),
+                "disc {disc}, scale {sc:e}: {:?}",
+                res.map(|s| s.certificate)
+            );
+        }
+    }
+}

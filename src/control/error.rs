@@ -78,12 +78,14 @@ pub enum ControlError {
         sign: &'static str,
         /// |Im λ| (for the message).
         im_abs: f64,
-        /// Smallest singular value of [A − λI, B].
+        /// Smallest singular value of [A − λI, B] (A, B of the balanced pair D⁻¹AD, D⁻¹B, see
+        /// `riccati`'s PBH diagnosis).
         sigma_min: f64,
-        /// Rank threshold √ε·‖[A, B]‖_F.
+        /// Rank threshold √ε·‖[A, B]‖_F (balanced pair).
         threshold: f64,
         /// Accuracy of the computed λ, 2n·ε·‖A‖_F·κ(λ) capped at √ε·max(‖A‖_F, 1) (discrete
-        /// with max(‖A‖_F, 1)): a mode closer than this to the boundary counts as not stable.
+        /// with max(‖A‖_F, 1); balanced pair): a mode closer than this to the boundary counts as
+        /// not stable.
         margin: f64,
         /// Discrete-time problem (stability region is the unit disc).
         discrete: bool,

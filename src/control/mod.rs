@@ -184,6 +184,7 @@
 //! [`kalman`] (filter gain by the dual CARE), [`discretize`] (ZOH and sampled-LQR weights),
 //! [`benchmarks`] (CAREX/DAREX generators and seeded random systems).
 
+pub mod balance;
 pub mod benchmarks;
 pub mod covariance;
 pub mod discretize;

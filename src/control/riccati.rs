@@ -763,7 +763,10 @@ fn dare_residual(d: &Data, x: MatRef<'_, f64>) -> Result<DareResidual, ControlEr
 // diagnosis
 
 /// PBH rank test: for every eigenvalue λ of A not clearly inside the stability region,
-/// σ_min([A − λI, B]) ≤ √ε·‖[A, B]‖_F means λ is uncontrollable.
+/// σ_min([A − λI, B]) ≤ √ε·‖[A, B]‖_F means λ is uncontrollable. A and B are those of the
+/// balanced pair (D⁻¹AD, D⁻¹B), D from Osborne's balancing of [A B; 0 0] (as SLICOT's TB01ID
+/// balances a system matrix), so that the norm-based margins and threshold below do not depend
+/// on the scaling of the states.
 ///
 /// "Clearly inside" allows for the accuracy of the computed λ: to first order a backward error
 /// E moves a simple eigenvalue by at most κ(λ)·‖E‖₂, κ(λ) = ‖x‖‖y‖/|yᴴx| with x, y its right and
@@ -777,6 +780,28 @@ fn dare_residual(d: &Data, x: MatRef<'_, f64>) -> Result<DareResidual, ControlEr
 fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Option<ControlError> {
     let n = a.nrows();
     let m = b.ncols();
+    // on the balanced pair (D⁻¹AD, D⁻¹B), D = diag(t) from Osborne's balancing in powers of two
+    // (exact; the modes, their controllability and the closed loop are unchanged): the margins
+    // and the rank threshold below are norm-based, and in badly scaled state coordinates ‖A‖_F
+    // and ‖[A, B]‖_F are dominated by a few huge entries — measured: an undamped mode, reachable
+    // but unobservable through Q, reported as "uncontrollable" once the states were scaled by
+    // 1e3 (σ_min 1.2e-6 against a threshold of 1.8e-5); balanced, σ_min is of order 0.1
+    // (balancing the pair as SLICOT's TB01ID does the system matrix: the rows of [A B] and the
+    // columns of A, here through the square matrix [A B; 0 0], whose zero rows leave the
+    // scaling of B's columns at 1)
+    let aug = Mat::from_fn(n + m, n + m, |i, j| {
+        if i < n && j < n {
+            a[(i, j)]
+        } else if i < n {
+            b[(i, j - n)]
+        } else {
+            0.0
+        }
+    });
+    let t = super::balance::balance(&aug);
+    let ab = Mat::from_fn(n, n, |i, j| a[(i, j)] * t[j] / t[i]);
+    let bb = Mat::from_fn(n, m, |i, j| b[(i, j)] / t[i]);
+    let (a, b) = (ab.as_ref(), bb.as_ref());
     let evd = a.eigen().ok()?;
     let (u, ev) = (evd.U(), evd.S());
     // rows of U⁻¹ are the left eigenvectors with yᵢᴴxᵢ = 1, so κᵢ = ‖U[:, i]‖·‖U⁻¹[i, :]‖
