@@ -785,7 +785,8 @@ fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Optio
     // and the rank threshold below are norm-based, and in badly scaled state coordinates ‖A‖_F
     // and ‖[A, B]‖_F are dominated by a few huge entries — measured: an undamped mode, reachable
     // but unobservable through Q, reported as "uncontrollable" once the states were scaled by
-    // 1e3 (σ_min 1.2e-6 against a threshold of 1.8e-5); balanced, σ_min is of order 0.1
+    // 1e3 (σ_min 1.2e-6 against a threshold of 1.8e-5); balanced, it is not (tests/
+    // control_critical.rs, scalings 1e3 … 1e5)
     // (balancing the pair as SLICOT's TB01ID does the system matrix: the rows of [A B] and the
     // columns of A, here through the square matrix [A B; 0 0], whose zero rows leave the
     // scaling of B's columns at 1)
