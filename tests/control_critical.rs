@@ -340,25 +340,15 @@ fn gap_gramian_gives_the_anti_stabilising_solution() {
         let q = c.transpose() * &c + &nm * nm.transpose() * 0.5;
         for disc in [false, true] {
             let ad = if disc { &a * 0.5 } else { a.clone() };
-            let sol = if disc {
-                solve_dare(
-                    ad.as_ref(),
-                    b.as_ref(),
-                    q.as_ref(),
-                    r.as_ref(),
-                    Some(nm.as_ref()),
-                    &s,
-                )
-            } else {
-                solve_care(
-                    ad.as_ref(),
-                    b.as_ref(),
-                    q.as_ref(),
-                    r.as_ref(),
-                    Some(nm.as_ref()),
-                    &s,
-                )
-            }
+            let solve = if disc { solve_dare } else { solve_care };
+            let sol = solve(
+                ad.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                Some(nm.as_ref()),
+                &s,
+            )
             .unwrap();
             let xp = &sol.x;
             let acl = &ad - &b * &sol.k;
@@ -520,11 +510,8 @@ fn pbh_diagnosis_does_not_depend_on_state_scaling() {
             let a = Mat::<f64>::from_fn(3, 3, |i, j| a0[(i, j)] * dg[j] / dg[i]);
             let b = Mat::<f64>::from_fn(3, 1, |i, j| b0[(i, j)] / dg[i]);
             let q = Mat::<f64>::from_fn(3, 3, |i, j| q0[(i, j)] * dg[i] * dg[j]);
-            let res = if disc {
-                solve_dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &s)
-            } else {
-                solve_care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &s)
-            };
+            let solve = if disc { solve_dare } else { solve_care };
+            let res = solve(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &s);
             assert!(
                 refused(&res),
                 "disc {disc}, scale {sc:e}: {:?}",

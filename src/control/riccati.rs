@@ -95,6 +95,8 @@ pub struct RiccatiSolution {
 
 const SIGN_FAILED: &str = "the matrix sign iteration did not converge";
 const NEAR_BOUNDARY: &str = "a closed-loop eigenvalue lies within the threshold";
+const SINGULAR_CLOSED_LOOP: &str = "the closed loop's Lyapunov (Stein) operator is singular to \
+     working precision (eigenvalues with λᵢ + λⱼ ≈ 0, resp. λᵢλⱼ ≈ 1)";
 const LINEAR_REFINEMENT: &str = "the Newton refinement was still converging after its last \
      allowed step, i.e. only linearly — the signature of closed-loop eigenvalues on the \
      stability boundary (Guo & Lancaster 1998); the computed distance is that of the closed loop \
@@ -727,6 +729,8 @@ struct DareResidual {
     acl: Mat<f64>,
     /// gain K = (R + BᵀXB)⁻¹(BᵀXA + Nᵀ)
     k: Mat<f64>,
+    /// F̂ = BL̂⁻ᵀ with R + BᵀXB = L̂L̂ᵀ: Ĝ = B(R + BᵀXB)⁻¹Bᵀ = F̂F̂ᵀ, for the gap Gramian
+    gf: Mat<f64>,
 }
 
 fn dare_residual(d: &Data, x: MatRef<'_, f64>) -> Result<DareResidual, ControlError> {
@@ -750,12 +754,14 @@ fn dare_residual(d: &Data, x: MatRef<'_, f64>) -> Result<DareResidual, ControlEr
     let denom = fro(d.q.as_ref()) + fro(x) + fro(atxa.as_ref()) + fro(f.as_ref());
     let rel = fro(res.as_ref()) / denom.max(f64::MIN_POSITIVE);
     let acl = &d.a - mm(d.b.as_ref(), k.as_ref());
+    let gf = lower_factor_solve(&llt, d.b.as_ref());
     Ok(DareResidual {
         res,
         rel,
         denom,
         acl,
         k,
+        gf,
     })
 }
 
@@ -1191,9 +1197,12 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         cur.denom,
         fro(x.as_ref()),
         p.f.as_ref(),
-    )
-    .map_err(|e| singular_closed_loop(e, dist, threshold, false))?;
-    check_separation(est.separation, dist, false)?;
+        Boundary {
+            distance: dist,
+            threshold,
+            discrete: false,
+        },
+    )?;
     Ok(RiccatiSolution {
         x,
         k,
@@ -1231,9 +1240,56 @@ struct Estimates {
 /// with `estimate`, κ ≈ ‖Ω⁻¹‖·denom/‖X‖_F and ferr ≈ (‖Ω⁻¹(Res)‖_F + ‖Ω⁻¹‖·γ)/‖X‖_F with the
 /// rounding bound γ = (n + 4)·ε·denom on the computed residual; always, the separation ratio
 /// ([`separation_ratio`]) of the Newton correction Ω⁻¹(Res) against the gain Gramian's inverse.
-/// `gf` is the factor F of G = FFᵀ = BR⁻¹Bᵀ (CARE) or Ĝ = B(R + BᵀXB)⁻¹Bᵀ (DARE)
-/// ([`gain_factor`]).
+/// `gf` is the factor F of G = FFᵀ = BR⁻¹Bᵀ (CARE) or Ĝ = B(R + BᵀXB)⁻¹Bᵀ (DARE).
+///
+/// Refuses the solution when the separation ratio exceeds [`SEPARATION_LIMIT`]
+/// (`NotSeparated`) or the closed loop's Lyapunov (Stein) operator is singular to working
+/// precision — eigenvalues with λᵢ + λⱼ ≈ 0 (λᵢλⱼ ≈ 1), a closed loop that cannot be told from
+/// one on the boundary (`NotDichotomic`); `boundary` is what those errors report.
+#[allow(clippy::too_many_arguments)]
 fn certify(
+    op: Option<&LyapunovOperator>,
+    estimate: bool,
+    res: &Mat<f64>,
+    denom: f64,
+    xnorm: f64,
+    gf: MatRef<'_, f64>,
+    boundary: Boundary,
+) -> Result<Estimates, ControlError> {
+    let Boundary {
+        distance,
+        threshold,
+        discrete,
+    } = boundary;
+    let est = estimates(op, estimate, res, denom, xnorm, gf).map_err(|e| match e {
+        ControlError::SingularEquation { .. } => ControlError::NotDichotomic {
+            reason: SINGULAR_CLOSED_LOOP,
+            distance,
+            threshold,
+            discrete,
+        },
+        e => e,
+    })?;
+    if est.separation > SEPARATION_LIMIT {
+        return Err(ControlError::NotSeparated {
+            ratio: est.separation,
+            limit: SEPARATION_LIMIT,
+            distance,
+            discrete,
+        });
+    }
+    Ok(est)
+}
+
+/// Where the closed loop lies against the stability boundary, for the errors of [`certify`].
+struct Boundary {
+    distance: f64,
+    threshold: f64,
+    discrete: bool,
+}
+
+/// The computations of [`certify`].
+fn estimates(
     op: Option<&LyapunovOperator>,
     estimate: bool,
     res: &Mat<f64>,
@@ -1339,45 +1395,6 @@ fn separation_ratio(z: MatRef<'_, f64>, corr: MatRef<'_, f64>) -> Result<f64, Co
     Ok(ev.iter().fold(0.0f64, |a, x| a.max(x.abs())))
 }
 
-/// A singular closed-loop Lyapunov (Stein) operator — eigenvalues with λᵢ + λⱼ ≈ 0 (λᵢλⱼ ≈ 1)
-/// to working precision — means the closed loop cannot be told from one on the boundary.
-fn singular_closed_loop(
-    e: ControlError,
-    distance: f64,
-    threshold: f64,
-    discrete: bool,
-) -> ControlError {
-    match e {
-        ControlError::SingularEquation { .. } => ControlError::NotDichotomic {
-            reason: SINGULAR_CLOSED_LOOP,
-            distance,
-            threshold,
-            discrete,
-        },
-        e => e,
-    }
-}
-
-const SINGULAR_CLOSED_LOOP: &str = "the closed loop's Lyapunov (Stein) operator is singular to \
-     working precision (eigenvalues with λᵢ + λⱼ ≈ 0, resp. λᵢλⱼ ≈ 1)";
-
-/// F = B L⁻ᵀ for the Cholesky factor L of the (symmetrised) weight W = LLᵀ, so that
-/// F Fᵀ = B W⁻¹ Bᵀ. `name` names W in the error when it is not positive definite.
-fn gain_factor(
-    b: MatRef<'_, f64>,
-    w: MatRef<'_, f64>,
-    name: &'static str,
-) -> Result<Mat<f64>, ControlError> {
-    let ws = sym(w);
-    let llt = ws
-        .llt(Side::Lower)
-        .map_err(|_| ControlError::NotPositiveDefinite {
-            matrix: name,
-            min_eigenvalue: min_sym_eigenvalue(ws.as_ref()),
-        })?;
-    Ok(lower_factor_solve(&llt, b))
-}
-
 /// B L⁻ᵀ for the Cholesky factorization W = LLᵀ (so that (BL⁻ᵀ)(BL⁻ᵀ)ᵀ = BW⁻¹Bᵀ).
 fn lower_factor_solve(llt: &faer::linalg::solvers::Llt<f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let mut ft = b.transpose().to_owned();
@@ -1387,19 +1404,6 @@ fn lower_factor_solve(llt: &faer::linalg::solvers::Llt<f64>, b: MatRef<'_, f64>)
         faer::Par::Seq,
     );
     ft.transpose().to_owned()
-}
-
-/// Refuse a solution whose separation ratio exceeds [`SEPARATION_LIMIT`].
-fn check_separation(separation: f64, distance: f64, discrete: bool) -> Result<(), ControlError> {
-    if separation > SEPARATION_LIMIT {
-        return Err(ControlError::NotSeparated {
-            ratio: separation,
-            limit: SEPARATION_LIMIT,
-            distance,
-            discrete,
-        });
-    }
-    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1644,20 +1648,20 @@ fn dare_core(
         s.max_relative_residual,
         steps,
     )?;
-    // Ĝ = B(R + BᵀXB)⁻¹Bᵀ on the caller's data, for the gap Gramian
-    let data = shift.map_or(&p.d, |(orig, _)| orig);
-    let rhat = &data.r + mm(data.b.transpose(), mm(x.as_ref(), data.b.as_ref()).as_ref());
-    let ghat = gain_factor(data.b.as_ref(), rhat.as_ref(), "R + BᵀXB")?;
+    // the gap Gramian's Ĝ = B(R + BᵀXB)⁻¹Bᵀ on the caller's data (`cur` is)
     let est = certify(
         op.as_ref(),
         s.estimate_condition,
         &cur.res,
         cur.denom,
         fro(x.as_ref()),
-        ghat.as_ref(),
-    )
-    .map_err(|e| singular_closed_loop(e, dist, threshold, true))?;
-    check_separation(est.separation, dist, true)?;
+        cur.gf.as_ref(),
+        Boundary {
+            distance: dist,
+            threshold,
+            discrete: true,
+        },
+    )?;
     Ok(RiccatiSolution {
         x,
         k,
