@@ -56,6 +56,16 @@ impl RealSchur {
                 blocks: vec![],
             });
         }
+        // the own Francis QR first ([`super::schur`]); nalgebra's when it does not converge
+        let mut flat = Vec::with_capacity(n * n);
+        for j in 0..n {
+            flat.extend((0..n).map(|i| m[(i, j)]));
+        }
+        if let Some((u, t)) = super::schur::real_schur(&flat, n) {
+            let u = Mat::from_fn(n, n, |i, j| u[i + j * n]);
+            let t = Mat::from_fn(n, n, |i, j| t[i + j * n]);
+            return Self::from_factors(u, t);
+        }
         let nm = nalgebra::DMatrix::from_fn(n, n, |i, j| m[(i, j)]);
         // nalgebra deflates when |h₍ₖ₊₁,ₖ₎| ≤ tol·(|hₖₖ| + |h₍ₖ₊₁,ₖ₊₁₎|) or ≤ tol² (absolute). At
         // tol = ε the QR sweeps can stall on matrices whose entries span many orders of magnitude
@@ -74,7 +84,13 @@ impl RealSchur {
             })?;
         let (q, tt) = schur.unpack();
         let u = Mat::from_fn(n, n, |i, j| q[(i, j)]);
-        let mut t = Mat::from_fn(n, n, |i, j| tt[(i, j)]);
+        let t = Mat::from_fn(n, n, |i, j| tt[(i, j)]);
+        Self::from_factors(u, t)
+    }
+
+    /// The block structure of a computed quasi-triangular `t` (see [`Self::new`]).
+    fn from_factors(u: Mat<f64>, mut t: Mat<f64>) -> Result<Self, ControlError> {
+        let n = t.nrows();
         let scale = t.norm_max().max(f64::MIN_POSITIVE);
         let mut blocks = Vec::new();
         let mut i = 0;
@@ -176,68 +192,117 @@ impl Dense {
 /// Solve a small dense system `M y = r` (order ≤ 4) by complete pivoting. Returns false when a
 /// pivot is below `smin`.
 fn small_solve(p: usize, m: &mut [[f64; 4]; 4], r: &mut [f64; 4], smin: f64) -> bool {
-    // the order as a constant, so that the loops below unroll (the same arithmetic in the same
-    // order for every order)
-    // the callers form 1×2, 2×1 and 2×2 block systems (p = 2 or 4; 1×1 blocks are scalars)
-    debug_assert!((2..=4).contains(&p), "small_solve: order {p}");
-    match p {
-        2 => small_solve_n::<2>(m, r, smin),
-        3 => small_solve_n::<3>(m, r, smin),
-        _ => small_solve_n::<4>(m, r, smin),
+    match SmallLu::factor(p, m, smin) {
+        Some(lu) => {
+            lu.solve(r);
+            true
+        }
+        None => false,
     }
 }
 
-#[inline(always)]
-fn small_solve_n<const P: usize>(m: &mut [[f64; 4]; 4], r: &mut [f64; 4], smin: f64) -> bool {
-    let p = P;
-    let mut perm_col = [0usize, 1, 2, 3];
-    for k in 0..p {
-        // complete pivot
-        let (mut bi, mut bj, mut bv) = (k, k, -1.0);
-        for i in k..p {
-            for j in k..p {
-                if m[i][j].abs() > bv {
-                    bv = m[i][j].abs();
-                    bi = i;
-                    bj = j;
+/// Gaussian elimination with complete pivoting of a system of order p ≤ 4 (the Kronecker
+/// systems of 2×2 Schur blocks, as LAPACK's DLASY2), kept for reuse: the row interchanges, the
+/// multipliers (below the diagonal) and U (on and above it), and the column permutation.
+#[derive(Clone, Copy, Debug)]
+struct SmallLu {
+    p: usize,
+    m: [[f64; 4]; 4],
+    row_swap: [usize; 4],
+    perm_col: [usize; 4],
+}
+
+impl SmallLu {
+    /// `None` when a pivot is below `smin` (or not finite).
+    fn factor(p: usize, m: &[[f64; 4]; 4], smin: f64) -> Option<Self> {
+        // the order as a constant, so that the loops below unroll (the same arithmetic in the
+        // same order for every order); the callers form 1×2, 2×1 and 2×2 block systems
+        debug_assert!((2..=4).contains(&p), "small_solve: order {p}");
+        match p {
+            2 => Self::factor_n::<2>(m, smin),
+            3 => Self::factor_n::<3>(m, smin),
+            _ => Self::factor_n::<4>(m, smin),
+        }
+    }
+
+    #[inline(always)]
+    fn factor_n<const P: usize>(m0: &[[f64; 4]; 4], smin: f64) -> Option<Self> {
+        let mut m = *m0;
+        let mut perm_col = [0usize, 1, 2, 3];
+        let mut row_swap = [0usize, 1, 2, 3];
+        for k in 0..P {
+            // complete pivot (selects instead of branches: the comparisons' outcomes are
+            // unpredictable)
+            let (mut bi, mut bj, mut bv) = (k, k, -1.0);
+            for i in k..P {
+                for j in k..P {
+                    let v = m[i][j].abs();
+                    let better = v > bv;
+                    bv = if better { v } else { bv };
+                    bi = if better { i } else { bi };
+                    bj = if better { j } else { bj };
+                }
+            }
+            if bv <= smin || !bv.is_finite() {
+                return None;
+            }
+            // the rows' active parts only: the multipliers stay where they were computed, so
+            // that `solve` can replay the interchanges and eliminations step by step
+            for j in k..P {
+                let t = m[k][j];
+                m[k][j] = m[bi][j];
+                m[bi][j] = t;
+            }
+            row_swap[k] = bi;
+            if bj != k {
+                for row in m.iter_mut() {
+                    row.swap(k, bj);
+                }
+                perm_col.swap(k, bj);
+            }
+            for i in k + 1..P {
+                let f = m[i][k] / m[k][k];
+                m[i][k] = f;
+                if f != 0.0 {
+                    for j in k + 1..P {
+                        m[i][j] -= f * m[k][j];
+                    }
                 }
             }
         }
-        if bv <= smin || !bv.is_finite() {
-            return false;
-        }
-        m.swap(k, bi);
-        r.swap(k, bi);
-        if bj != k {
-            for row in m.iter_mut() {
-                row.swap(k, bj);
-            }
-            perm_col.swap(k, bj);
-        }
-        for i in k + 1..p {
-            let f = m[i][k] / m[k][k];
-            if f != 0.0 {
-                for j in k..p {
-                    m[i][j] -= f * m[k][j];
+        Some(Self {
+            p: P,
+            m,
+            row_swap,
+            perm_col,
+        })
+    }
+
+    /// Overwrite `r` (the first p entries) with the solution.
+    #[inline(always)]
+    fn solve(&self, r: &mut [f64; 4]) {
+        let (p, m) = (self.p, &self.m);
+        for k in 0..p {
+            r.swap(k, self.row_swap[k]);
+            for i in k + 1..p {
+                let f = m[i][k];
+                if f != 0.0 {
+                    r[i] -= f * r[k];
                 }
-                r[i] -= f * r[k];
             }
         }
-    }
-    let mut y = [0.0; 4];
-    for k in (0..p).rev() {
-        let mut s = r[k];
-        for j in k + 1..p {
-            s -= m[k][j] * y[j];
+        let mut y = [0.0; 4];
+        for k in (0..p).rev() {
+            let mut s = r[k];
+            for j in k + 1..p {
+                s -= m[k][j] * y[j];
+            }
+            y[k] = s / m[k][k];
         }
-        y[k] = s / m[k][k];
+        for k in 0..p {
+            r[self.perm_col[k]] = y[k];
+        }
     }
-    let mut out = [0.0; 4];
-    for k in 0..p {
-        out[perm_col[k]] = y[k];
-    }
-    r[..p].copy_from_slice(&out[..p]);
-    true
 }
 
 /// Which equation the block solver handles.
@@ -489,6 +554,161 @@ fn block_step<const BI: usize, const BJ: usize>(
     Ok(())
 }
 
+/// Dot product of two equal-length slices with four interleaved partial sums (a fixed order,
+/// so the result is the same on every target; the compiler can keep the four sums in one
+/// vector register).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    let (ac, ar) = a.split_at(a.len() & !3);
+    let (bc, br) = b.split_at(ac.len());
+    let mut s = [0.0f64; 4];
+    for (x, y) in ac.chunks_exact(4).zip(bc.chunks_exact(4)) {
+        for q in 0..4 {
+            s[q] += x[q] * y[q];
+        }
+    }
+    let mut t = (s[0] + s[2]) + (s[1] + s[3]);
+    for (x, y) in ar.iter().zip(br) {
+        t += x * y;
+    }
+    t
+}
+
+/// Solve `Tᵀ Y + Y T = C` for symmetric C and Y, T upper quasi-triangular with blocks `tb`
+/// (SLICOT SB03MY's problem): only the blocks on and below the diagonal are solved, each
+/// mirrored at once, so the cost is half that of the general [`block_solve`]. With T's blocks
+/// I, J, block (I, J), I ≥ J, satisfies
+///
+///   T(I,I)ᵀ Y(I,J) + Y(I,J) T(J,J) = C(I,J) − Σ_{K<I} T(K,I)ᵀ Y(K,J) − Σ_{L<J} Y(L,I)ᵀ T(L,J),
+///
+/// where every Y on the right is known when the columns are taken in order and the rows of a
+/// column downwards (Y(L,I) = Y(I,L)ᵀ, solved in the earlier column L); entry by entry both sums
+/// are dot products of contiguous columns of T and Y. A symmetric 2×2 diagonal block is
+/// solved as the general 4×4 Kronecker system and its two off-diagonal values averaged.
+fn symmetric_sylvester_solve(
+    t: &Dense,
+    tb: &[(usize, usize)],
+    factors: &[BlockFactor],
+    c: MatRef<'_, f64>,
+) -> Result<Dense, ControlError> {
+    let n = t.n;
+    let mut y = Dense {
+        n,
+        m: n,
+        v: vec![0.0; n * n],
+    };
+    let mut next = factors.iter();
+    for (jb, &(j0, bj)) in tb.iter().enumerate() {
+        for &(i0, bi) in &tb[jb..] {
+            let mut s = [[0.0f64; 2]; 2];
+            for ii in 0..bi {
+                let i = i0 + ii;
+                for jj in 0..bj {
+                    let j = j0 + jj;
+                    let t1 = dot(&t.v[i * n..i * n + i0], &y.v[j * n..j * n + i0]);
+                    let t2 = dot(&y.v[i * n..i * n + j0], &t.v[j * n..j * n + j0]);
+                    s[ii][jj] = c[(i, j)] - t1 - t2;
+                }
+            }
+            let singular = ControlError::SingularEquation {
+                equation: "Sylvester/Lyapunov",
+                block: (i0, j0),
+            };
+            match next.next() {
+                Some(BlockFactor::Scalar(den)) => {
+                    let z = s[0][0] / den;
+                    y.set(i0, j0, z);
+                    y.set(j0, i0, z);
+                }
+                Some(BlockFactor::Lu(lu)) => {
+                    // vec index ii + jj·bi, as in `symmetric_factors`
+                    let mut rr = [0.0f64; 4];
+                    for jj in 0..bj {
+                        for ii in 0..bi {
+                            rr[ii + jj * bi] = s[ii][jj];
+                        }
+                    }
+                    lu.solve(&mut rr);
+                    if i0 == j0 {
+                        let off = 0.5 * (rr[1] + rr[2]);
+                        rr[1] = off;
+                        rr[2] = off;
+                    }
+                    for jj in 0..bj {
+                        for ii in 0..bi {
+                            let z = rr[ii + jj * bi];
+                            y.set(i0 + ii, j0 + jj, z);
+                            y.set(j0 + jj, i0 + ii, z);
+                        }
+                    }
+                }
+                Some(BlockFactor::Singular) | None => return Err(singular),
+            }
+        }
+    }
+    Ok(y)
+}
+
+/// The diagonal systems of [`symmetric_sylvester_solve`], one per block pair (I, J), I ≥ J,
+/// in its order: T(I,I)ᵀ Z + Z T(J,J) = S as a scalar or a Kronecker system (vec index
+/// ii + jj·bi) factored by complete pivoting, with the singularity test of [`block_solve`].
+/// They depend on T alone, so an operator factors them once for all its symmetric solves.
+#[derive(Clone, Copy, Debug)]
+enum BlockFactor {
+    Scalar(f64),
+    Lu(SmallLu),
+    Singular,
+}
+
+fn symmetric_factors(t: &Dense, tb: &[(usize, usize)]) -> Vec<BlockFactor> {
+    let tmax = t.v.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+    let smin = f64::EPSILON * (2.0 * tmax).max(f64::MIN_POSITIVE);
+    let mut out = Vec::with_capacity(tb.len() * (tb.len() + 1) / 2);
+    for (jb, &(j0, bj)) in tb.iter().enumerate() {
+        for &(i0, bi) in &tb[jb..] {
+            if bi == 1 && bj == 1 {
+                let den = t.at(i0, i0) + t.at(j0, j0);
+                out.push(if den.abs() <= smin || !den.is_finite() {
+                    BlockFactor::Singular
+                } else {
+                    BlockFactor::Scalar(den)
+                });
+                continue;
+            }
+            // (T(I,I)ᵀ Z)[ii][jj] = Σ_qi T[i0+qi, i0+ii] Z[qi][jj],
+            // (Z T(J,J))[ii][jj] = Σ_qj Z[ii][qj] T[j0+qj, j0+jj]
+            let mut mm = [[0.0f64; 4]; 4];
+            for jj in 0..bj {
+                for ii in 0..bi {
+                    let row = ii + jj * bi;
+                    for qj in 0..bj {
+                        for qi in 0..bi {
+                            let col = qi + qj * bi;
+                            let lv = if qj == jj {
+                                t.at(i0 + qi, i0 + ii)
+                            } else {
+                                0.0
+                            };
+                            let rv = if qi == ii {
+                                t.at(j0 + qj, j0 + jj)
+                            } else {
+                                0.0
+                            };
+                            mm[row][col] = lv + rv;
+                        }
+                    }
+                }
+            }
+            out.push(match SmallLu::factor(bi * bj, &mm, smin) {
+                Some(lu) => BlockFactor::Lu(lu),
+                None => BlockFactor::Singular,
+            });
+        }
+    }
+    out
+}
+
 fn check_square(name: &'static str, a: MatRef<'_, f64>) -> Result<(), ControlError> {
     if a.nrows() != a.ncols() {
         return Err(ControlError::DimensionMismatch {
@@ -507,6 +727,13 @@ pub struct LyapunovOperator {
     schur: RealSchur,
     t: Dense,
     tt: Dense,
+    /// S = P Tᵀ P (P the order reversal), upper quasi-triangular with blocks `rev_blocks`: the
+    /// adjoint symmetric solve as the forward one (see [`Self::solve_symmetric_in_schur_basis`])
+    rev: Dense,
+    rev_blocks: Vec<(usize, usize)>,
+    /// the diagonal block systems of the continuous symmetric solves (forward, adjoint),
+    /// factored at the first solve of each direction
+    sym_factors: [std::sync::OnceLock<Vec<BlockFactor>>; 2],
     discrete: bool,
 }
 
@@ -515,15 +742,7 @@ impl LyapunovOperator {
     pub fn new(a: MatRef<'_, f64>, discrete: bool) -> Result<Self, ControlError> {
         check_square("A", a)?;
         check_finite("A", a)?;
-        let schur = RealSchur::new(a)?;
-        let t = Dense::from_mat(schur.t.as_ref());
-        let tt = Dense::transposed(schur.t.as_ref());
-        Ok(Self {
-            schur,
-            t,
-            tt,
-            discrete,
-        })
+        Ok(Self::from_schur(RealSchur::new(a)?, discrete))
     }
 
     /// The operator on an already computed Schur form of `A` (e.g. one also used for the
@@ -531,10 +750,22 @@ impl LyapunovOperator {
     pub fn from_schur(schur: RealSchur, discrete: bool) -> Self {
         let t = Dense::from_mat(schur.t.as_ref());
         let tt = Dense::transposed(schur.t.as_ref());
+        let n = t.n;
+        let rev =
+            Dense::from_mat(Mat::from_fn(n, n, |i, j| schur.t[(n - 1 - j, n - 1 - i)]).as_ref());
+        let rev_blocks = schur
+            .blocks
+            .iter()
+            .rev()
+            .map(|&(s, sz)| (n - s - sz, sz))
+            .collect();
         Self {
             schur,
             t,
             tt,
+            rev,
+            rev_blocks,
+            sym_factors: Default::default(),
             discrete,
         }
     }
@@ -577,6 +808,51 @@ impl LyapunovOperator {
             block_solve(kind, &self.t, b, true, &self.tt, b, false, &cd)?
         };
         Ok(y.to_mat())
+    }
+
+    /// [`Self::solve_in_schur_basis`] for a symmetric right-hand side (only its lower triangle
+    /// is read): the solution is exactly symmetric. Continuous: half the work of the general
+    /// solve ([`symmetric_sylvester_solve`]; the adjoint `T Y + Y Tᵀ = C̃` is the forward
+    /// equation of S = P Tᵀ P, P the order reversal: Sᵀ(PYP) + (PYP)S = PC̃P). Discrete: the
+    /// general solve, symmetrised.
+    pub fn solve_symmetric_in_schur_basis(
+        &self,
+        ct: MatRef<'_, f64>,
+        adjoint: bool,
+    ) -> Result<Mat<f64>, ControlError> {
+        let n = self.t.n;
+        check_shape("C", ct, n, n)?;
+        let low = |i: usize, j: usize| if i >= j { ct[(i, j)] } else { ct[(j, i)] };
+        if self.discrete {
+            let full = Mat::from_fn(n, n, low);
+            let y = self.solve_in_schur_basis(full.as_ref(), adjoint)?;
+            return Ok(Mat::from_fn(n, n, |i, j| 0.5 * (y[(i, j)] + y[(j, i)])));
+        }
+        if !adjoint {
+            let (t, b) = (&self.t, &self.schur.blocks);
+            let f = self.sym_factors[0].get_or_init(|| symmetric_factors(t, b));
+            let full = Mat::from_fn(n, n, low);
+            Ok(symmetric_sylvester_solve(t, b, f, full.as_ref())?.to_mat())
+        } else {
+            let (t, b) = (&self.rev, &self.rev_blocks);
+            let f = self.sym_factors[1].get_or_init(|| symmetric_factors(t, b));
+            let rc = Mat::from_fn(n, n, |i, j| low(n - 1 - i, n - 1 - j));
+            let y = symmetric_sylvester_solve(t, b, f, rc.as_ref())?;
+            Ok(Mat::from_fn(n, n, |i, j| y.at(n - 1 - i, n - 1 - j)))
+        }
+    }
+
+    /// [`Self::solve`] for a symmetric `C` (lower triangle read), through
+    /// [`Self::solve_symmetric_in_schur_basis`].
+    pub fn solve_symmetric(
+        &self,
+        c: MatRef<'_, f64>,
+        adjoint: bool,
+    ) -> Result<Mat<f64>, ControlError> {
+        let ct = self.to_schur_basis(c)?;
+        let ym = self.solve_symmetric_in_schur_basis(ct.as_ref(), adjoint)?;
+        let u = self.schur.u.as_ref();
+        Ok(u * ym * u.transpose())
     }
 
     /// Solve `Aᵀ X + X A = C` (continuous) or `Aᵀ X A − X = C` (discrete); with `adjoint`,
@@ -713,6 +989,48 @@ mod tests {
             let res = &a * &x + &x * &b - &c;
             let sc = (a.norm_l2() + b.norm_l2()) * x.norm_l2() + c.norm_l2();
             assert!(res.norm_l2() <= tol(n.max(m), sc));
+        }
+    }
+
+    /// The symmetric solves against the residual of the equation they solve (both directions,
+    /// continuous and discrete, closed loops with complex pairs and real eigenvalues), with the
+    /// general solver's backward-error tolerance (the solution is unique, so a small residual
+    /// is the right answer); the result is exactly symmetric.
+    #[test]
+    fn symmetric_solves_have_small_residuals() {
+        let mut s = 5u64;
+        for &n in &[1usize, 2, 3, 6, 17, 30] {
+            for discrete in [false, true] {
+                let a = if discrete {
+                    rand_mat(n, n, &mut s) * (1.5 / (n as f64).sqrt())
+                } else {
+                    rand_mat(n, n, &mut s) * 4.0 - Mat::<f64>::identity(n, n) * 0.7
+                };
+                let op = LyapunovOperator::new(a.as_ref(), discrete).unwrap();
+                let t = op.schur().t.clone();
+                let c0 = rand_mat(n, n, &mut s);
+                let c = &c0 + c0.transpose();
+                for adjoint in [false, true] {
+                    let y = op
+                        .solve_symmetric_in_schur_basis(c.as_ref(), adjoint)
+                        .unwrap();
+                    let tt = t.transpose().to_owned();
+                    let (l, r) = if adjoint { (&t, &tt) } else { (&tt, &t) };
+                    let res = if discrete {
+                        l * &y * r - &y - &c
+                    } else {
+                        l * &y + &y * r - &c
+                    };
+                    let sc =
+                        (t.norm_l2().powi(2) + 2.0 * t.norm_l2() + 1.0) * y.norm_l2() + c.norm_l2();
+                    assert!(
+                        res.norm_l2() <= tol(n, sc),
+                        "n={n} discrete={discrete} adjoint={adjoint} res={:e}",
+                        res.norm_l2()
+                    );
+                    assert!((&y - y.transpose()).norm_max() == 0.0);
+                }
+            }
         }
     }
 

@@ -192,6 +192,8 @@ pub mod error;
 pub mod kalman;
 pub mod lyapunov;
 pub mod riccati;
+mod schur;
+mod symmetric_inverse;
 
 pub use error::{ControlError, RiccatiError};
 pub use riccati::{

@@ -4,6 +4,7 @@
 
 use super::error::{check_finite, check_shape, ControlError};
 use super::lyapunov::{LyapunovOperator, RealSchur};
+use super::symmetric_inverse;
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{c64, Mat, MatRef, Side};
 
@@ -427,38 +428,6 @@ fn lu_inverse_logdet(w: MatRef<'_, f64>, par: faer::Par) -> Option<(Mat<f64>, f6
     Some((out, logdet))
 }
 
-/// Inverse of a symmetric matrix by Bunch–Kaufman LBLᵀ and log|det| (det W = det B). Much
-/// faster than LU for small orders (measured 12 µs vs 88 µs at order 34).
-fn lblt_inverse_logdet(w: MatRef<'_, f64>) -> Option<(Mat<f64>, f64)> {
-    let n = w.nrows();
-    let f = w.lblt(Side::Lower);
-    let d = f.B_diag();
-    let sd = f.B_subdiag();
-    let mut logdet = 0.0;
-    let mut i = 0;
-    while i < n {
-        let det = if i + 1 < n && sd[i] != 0.0 {
-            let v = d[i] * d[i + 1] - sd[i] * sd[i];
-            i += 2;
-            v
-        } else {
-            let v = d[i];
-            i += 1;
-            v
-        };
-        let a = det.abs();
-        if a == 0.0 || !a.is_finite() {
-            return None;
-        }
-        logdet += a.ln();
-    }
-    let inv = f.inverse();
-    if !all_finite(inv.as_ref()) {
-        return None;
-    }
-    Some((inv, logdet))
-}
-
 // ---------------------------------------------------------------------------------------------
 // matrix sign function on W = J·H (symmetric for Hamiltonian H)
 
@@ -479,6 +448,9 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
         .collect();
     drop(w0);
     let mut v = vec![0.0; nn * nn];
+    // W⁻¹ and the inverse's work space, reused across the iterations
+    let mut vinv = vec![0.0; nn * nn];
+    let mut inv_ws = symmetric_inverse::Workspace::default();
     let mut scaling = true;
     let mut schulz = false;
     // the products cost 4N³ flops against about N³ for a symmetric inversion: worth it only
@@ -486,7 +458,10 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
     let mut schulz_allowed = nn <= SCHULZ_MAX_ORDER;
     // work space of the Newton–Schulz products, only where they may be taken
     let ws = if schulz_allowed { nn } else { 0 };
-    let (mut pj, mut m1) = (Mat::<f64>::zeros(ws, ws), Mat::<f64>::zeros(ws, ws));
+    // (plain buffers with column stride nn: a faer `Mat`'s padded column stride left
+    // uninitialised rows that the product kernels read along, and stale subnormal garbage
+    // there slowed a whole n = 17 solve by a third, measured)
+    let (mut pj, mut m1) = (vec![0.0; ws * ws], vec![0.0; ws * ws]);
     let mut prev_rel = f64::INFINITY;
     let tol = 10.0 * nn as f64 * f64::EPSILON;
     let mut converged = false;
@@ -505,56 +480,64 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
             schulz_allowed = false;
         }
         if !schulz {
-            // V = W⁻¹ and log|det W|; W is symmetric: LBLᵀ below order 512, LU (parallel) above
-            let wm = MatRef::from_column_major_slice(&w, nn, nn);
-            let inv = if nn < 512 {
-                lblt_inverse_logdet(wm)
+            // V = W⁻¹ and log|det W|; W is symmetric: Bunch–Kaufman LDLᵀ below order 512
+            // ([`symmetric_inverse`]), LU (parallel) above
+            let logdet = if nn < 512 {
+                symmetric_inverse::inverse_logdet(&w, nn, &mut inv_ws, &mut vinv)
             } else {
-                lu_inverse_logdet(wm, par)
-            };
-            let (vm, logdet) = inv.ok_or_else(singular)?;
-            for j in 0..nn {
-                v[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
+                let wm = MatRef::from_column_major_slice(&w, nn, nn);
+                lu_inverse_logdet(wm, par).map(|(vm, logdet)| {
+                    for j in 0..nn {
+                        vinv[j * nn..(j + 1) * nn].copy_from_slice(vm.col_as_slice(j));
+                    }
+                    logdet
+                })
             }
+            .ok_or_else(singular)?;
             let c = if scaling {
                 (logdet / nn as f64).exp()
             } else {
                 1.0
             };
-            // W_new = (W/c + c·J V J)/2 with J V J = [−V22, V21; V12, −V11], written into V's
-            // buffer column by column (column j of J V J reads column j ± h of V, so the columns are
-            // processed in pairs (j, j + h)), symmetrised below
-            // (the arithmetic is exactly that of 0.5·(w/c + c·x) entry by entry)
-            for j in 0..h {
-                let (lo, hi) = v.split_at_mut((j + h) * nn);
-                let vj = &mut lo[j * nn..(j + 1) * nn];
-                let vjh = &mut hi[..nn];
-                let wj = &w[j * nn..(j + 1) * nn];
-                let wjh = &w[(j + h) * nn..(j + h + 1) * nn];
-                for i in 0..h {
-                    // column j:   rows i: −V[i+h, j+h],  rows i+h: V[i, j+h]
-                    // column j+h: rows i:  V[i+h, j],    rows i+h: −V[i, j]
-                    let (a, b, cc, d) = (vj[i], vj[i + h], vjh[i], vjh[i + h]);
-                    vj[i] = 0.5 * (wj[i] / c + c * -d);
-                    vj[i + h] = 0.5 * (wj[i + h] / c + c * cc);
-                    vjh[i] = 0.5 * (wjh[i] / c + c * b);
-                    vjh[i + h] = 0.5 * (wjh[i + h] / c + c * -a);
+            // W_new = (W/c + c·J V J)/2 into V's buffer, column by column, symmetrised below.
+            // (J V J)ᵢⱼ = a(i)·b(j)·V[σ(i), σ(j)] with σ(i) = i ± h (the halves swapped),
+            // a(i) = 1 for i < h and −1 after, b(j) = −1 for j < h and 1 after; so column j reads
+            // column σ(j) of V with its halves swapped (the arithmetic is that of 0.5·(w/c + c·x)
+            // entry by entry)
+            for j in 0..nn {
+                let (sj, bj) = if j < h { (j + h, -1.0) } else { (j - h, 1.0) };
+                let vcol = &vinv[sj * nn..(sj + 1) * nn];
+                let (v1, v2) = vcol.split_at(h);
+                let (w1, w2) = w[j * nn..(j + 1) * nn].split_at(h);
+                let (o1, o2) = v[j * nn..(j + 1) * nn].split_at_mut(h);
+                for ((o, &wv), &vv) in o1.iter_mut().zip(w1).zip(v2) {
+                    *o = 0.5 * (wv / c + c * (bj * vv));
+                }
+                for ((o, &wv), &vv) in o2.iter_mut().zip(w2).zip(v1) {
+                    *o = 0.5 * (wv / c + c * (-bj * vv));
                 }
             }
         }
-        // symmetrise, and the entrywise 1-norms of W_new and of W_new − W
+        // symmetrise, and the entrywise 1-norms of W_new and of W_new − W, in one pass over the
+        // lower triangle (W is symmetric; two partial sums per norm, for the off-diagonal
+        // pairs and the diagonal)
+        let (mut norm, mut diff) = (0.0f64, 0.0f64);
+        let (mut norm_d, mut diff_d) = (0.0f64, 0.0f64);
         for j in 0..nn {
+            let d = v[j + j * nn];
+            norm_d += d.abs();
+            diff_d += (d - w[j + j * nn]).abs();
             for i in j + 1..nn {
-                let s = 0.5 * (v[i + j * nn] + v[j + i * nn]);
-                v[i + j * nn] = s;
-                v[j + i * nn] = s;
+                let (lo, up) = (i + j * nn, j + i * nn);
+                let s = 0.5 * (v[lo] + v[up]);
+                v[lo] = s;
+                v[up] = s;
+                norm += s.abs();
+                diff += (s - w[lo]).abs();
             }
         }
-        let (mut diff, mut norm) = (0.0f64, 0.0f64);
-        for (x, y) in v.iter().zip(&w) {
-            norm += x.abs();
-            diff += (x - y).abs();
-        }
+        let norm = 2.0 * norm + norm_d;
+        let diff = 2.0 * diff + diff_d;
         std::mem::swap(&mut w, &mut v);
         let rel = diff / norm.max(f64::MIN_POSITIVE);
         if !rel.is_finite() {
@@ -607,30 +590,25 @@ const SCHULZ_MAX_ORDER: usize = 64;
 fn newton_schulz_step(
     w: &[f64],
     v: &mut [f64],
-    pj: &mut Mat<f64>,
-    m1: &mut Mat<f64>,
+    pj: &mut [f64],
+    m1: &mut [f64],
     nn: usize,
     par: faer::Par,
 ) -> bool {
     let h = nn / 2;
     let wm = MatRef::from_column_major_slice(w, nn, nn);
     for j in 0..nn {
-        for i in 0..nn {
-            pj[(i, j)] = if j < h {
-                -wm[(i, j + h)]
-            } else {
-                wm[(i, j - h)]
-            };
+        let (src, sign) = if j < h { (j + h, -1.0) } else { (j - h, 1.0) };
+        for (p, &x) in pj[j * nn..(j + 1) * nn]
+            .iter_mut()
+            .zip(&w[src * nn..(src + 1) * nn])
+        {
+            *p = sign * x;
         }
     }
-    faer::linalg::matmul::matmul(
-        m1.as_mut(),
-        faer::Accum::Replace,
-        pj.as_ref(),
-        pj.as_ref(),
-        1.0,
-        par,
-    );
+    let pj = MatRef::from_column_major_slice(pj, nn, nn);
+    let mut m1 = faer::MatMut::from_column_major_slice_mut(m1, nn, nn);
+    faer::linalg::matmul::matmul(m1.as_mut(), faer::Accum::Replace, pj, pj, 1.0, par);
     let mut dist = 0.0;
     for j in 0..nn {
         for i in 0..nn {
@@ -939,10 +917,10 @@ fn correction_and_gramian(
     gf: MatRef<'_, f64>,
 ) -> Result<(Mat<f64>, Mat<f64>), ControlError> {
     let res_t = op.to_schur_basis(res)?;
-    let corr = op.solve_in_schur_basis(res_t.as_ref(), false)?;
+    let corr = op.solve_symmetric_in_schur_basis(res_t.as_ref(), false)?;
     let uf = mm(op.schur().u.transpose(), gf);
     let g_t = mm(uf.as_ref(), uf.transpose());
-    let z = op.solve_in_schur_basis((-g_t).as_ref(), true)?;
+    let z = op.solve_symmetric_in_schur_basis((-g_t).as_ref(), true)?;
     Ok((corr, z))
 }
 
@@ -952,13 +930,20 @@ fn correction_and_gramian(
 /// the estimate come from faer's eigenvalue routine ([`closed_loop`]).
 const PARALLEL_ORDER: usize = 100;
 
-/// Hager's estimate of ‖Ω̃⁻¹‖₁ (see [`estimate_inverse_sep`]).
+/// Hager's estimate of ‖Ω̃⁻¹‖₁ on symmetric matrices (see [`estimate_inverse_sep`]), as
+/// SLICOT's SB03QY runs DLACN2: every iterate is symmetric, so every solve is a symmetric one
+/// (half the work). Ω̃ and its adjoint map symmetric matrices to symmetric ones, so the
+/// iteration is Hager's on that subspace with the entrywise 1-norm: the sign matrix of a
+/// symmetric Y is symmetric, and the unit vectors of the subspace's 1-norm ball are Eᵢᵢ and
+/// (Eᵢⱼ + Eⱼᵢ)/2, on which the gradient Z takes the value zᵢⱼ. The result is a lower bound of the
+/// norm on the subspace, which is the one that matters: the residual and the error of X are
+/// symmetric.
 fn hager_estimate(op: &LyapunovOperator, n: usize) -> Result<f64, ControlError> {
     let mut x = Mat::<f64>::from_fn(n, n, |_, _| 1.0 / (n * n) as f64);
     let mut est = 0.0f64;
-    let mut last_j = usize::MAX;
+    let mut last = (usize::MAX, usize::MAX);
     for it in 0..4 {
-        let y = op.solve_in_schur_basis(x.as_ref(), false)?;
+        let y = op.solve_symmetric_in_schur_basis(x.as_ref(), false)?;
         let e: f64 = (0..n)
             .flat_map(|j| (0..n).map(move |i| (i, j)))
             .map(|(i, j)| y[(i, j)].abs())
@@ -969,25 +954,31 @@ fn hager_estimate(op: &LyapunovOperator, n: usize) -> Result<f64, ControlError> 
         }
         est = est.max(e);
         let xi = Mat::<f64>::from_fn(n, n, |i, j| if y[(i, j)] >= 0.0 { 1.0 } else { -1.0 });
-        let z = op.solve_in_schur_basis(xi.as_ref(), true)?;
-        let (mut bj, mut bv) = (0usize, -1.0f64);
+        let z = op.solve_symmetric_in_schur_basis(xi.as_ref(), true)?;
+        let (mut best, mut bv) = ((0usize, 0usize), -1.0f64);
         let mut ztx = 0.0;
         for j in 0..n {
             for i in 0..n {
-                let v = z[(i, j)].abs();
                 ztx += z[(i, j)] * x[(i, j)];
-                if v > bv {
+                let v = z[(i, j)].abs();
+                if i >= j && v > bv {
                     bv = v;
-                    bj = i + j * n;
+                    best = (i, j);
                 }
             }
         }
-        if it > 0 && (bv <= ztx || bj == last_j) {
+        if it > 0 && (bv <= ztx || best == last) {
             break;
         }
-        last_j = bj;
+        last = best;
         x = Mat::<f64>::zeros(n, n);
-        x[(bj % n, bj / n)] = 1.0;
+        let (i, j) = best;
+        if i == j {
+            x[(i, i)] = 1.0;
+        } else {
+            x[(i, j)] = 0.5;
+            x[(j, i)] = 0.5;
+        }
     }
     Ok(est)
 }
@@ -1121,7 +1112,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             Ok(op) => op,
             Err(_) => break,
         };
-        let delta = match op.solve((-&cur.res).as_ref(), false) {
+        let delta = match op.solve_symmetric((-&cur.res).as_ref(), false) {
             Ok(d) => d,
             Err(_) => break,
         };
@@ -1581,7 +1572,7 @@ fn dare_core(
             Ok(op) => op,
             Err(_) => break,
         };
-        let delta = match op.solve((-&cur.res).as_ref(), false) {
+        let delta = match op.solve_symmetric((-&cur.res).as_ref(), false) {
             Ok(d) => d,
             Err(_) => break,
         };
@@ -1742,7 +1733,7 @@ mod tests {
             }
             w
         };
-        let (mut pj, mut m1) = (Mat::<f64>::zeros(nn, nn), Mat::<f64>::zeros(nn, nn));
+        let (mut pj, mut m1) = (vec![0.0; nn * nn], vec![0.0; nn * nn]);
         let mut v = vec![f64::NAN; nn * nn];
         let mut step = |w: &[f64], v: &mut [f64]| {
             newton_schulz_step(w, v, &mut pj, &mut m1, nn, faer::Par::Seq)
