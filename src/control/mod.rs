@@ -189,6 +189,7 @@ pub mod benchmarks;
 pub mod covariance;
 pub mod discretize;
 pub mod error;
+mod householder;
 pub mod kalman;
 pub mod lyapunov;
 pub mod riccati;

@@ -518,26 +518,35 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
                 }
             }
         }
-        // symmetrise, and the entrywise 1-norms of W_new and of W_new − W, in one pass over the
-        // lower triangle (W is symmetric; two partial sums per norm, for the off-diagonal
-        // pairs and the diagonal)
-        let (mut norm, mut diff) = (0.0f64, 0.0f64);
-        let (mut norm_d, mut diff_d) = (0.0f64, 0.0f64);
-        for j in 0..nn {
-            let d = v[j + j * nn];
-            norm_d += d.abs();
-            diff_d += (d - w[j + j * nn]).abs();
-            for i in j + 1..nn {
-                let (lo, up) = (i + j * nn, j + i * nn);
-                let s = 0.5 * (v[lo] + v[up]);
-                v[lo] = s;
-                v[up] = s;
-                norm += s.abs();
-                diff += (s - w[lo]).abs();
+        // symmetrise (only where W_new may not be exactly symmetric: after a Newton–Schulz
+        // step or the LU inverse; the LDLᵀ inverse is exactly symmetric, and then so is
+        // (W/c + c·JVJ)/2 entry by entry, since (JVJ)ᵢⱼ = −a(i)a(j)·V[σ(i), σ(j)])
+        if schulz || nn >= 512 {
+            for j in 0..nn {
+                for i in j + 1..nn {
+                    let (lo, up) = (i + j * nn, j + i * nn);
+                    let s = 0.5 * (v[lo] + v[up]);
+                    v[lo] = s;
+                    v[up] = s;
+                }
             }
         }
-        let norm = 2.0 * norm + norm_d;
-        let diff = 2.0 * diff + diff_d;
+        // the entrywise 1-norms of W_new and of W_new − W (four interleaved partial sums: the
+        // sums' latency chains, not the additions, bound this loop)
+        let (mut n4, mut d4) = ([0.0f64; 4], [0.0f64; 4]);
+        let split = v.len() & !3;
+        for (x, y) in v[..split].chunks_exact(4).zip(w[..split].chunks_exact(4)) {
+            for q in 0..4 {
+                n4[q] += x[q].abs();
+                d4[q] += (x[q] - y[q]).abs();
+            }
+        }
+        let mut norm = (n4[0] + n4[2]) + (n4[1] + n4[3]);
+        let mut diff = (d4[0] + d4[2]) + (d4[1] + d4[3]);
+        for (x, y) in v[split..].iter().zip(&w[split..]) {
+            norm += x.abs();
+            diff += (x - y).abs();
+        }
         std::mem::swap(&mut w, &mut v);
         let rel = diff / norm.max(f64::MIN_POSITIVE);
         if !rel.is_finite() {
@@ -607,41 +616,77 @@ fn newton_schulz_step(
         }
     }
     let pj = MatRef::from_column_major_slice(pj, nn, nn);
-    let mut m1 = faer::MatMut::from_column_major_slice_mut(m1, nn, nn);
-    faer::linalg::matmul::matmul(m1.as_mut(), faer::Accum::Replace, pj, pj, 1.0, par);
-    let mut dist = 0.0;
+    faer::linalg::matmul::matmul(
+        faer::MatMut::from_column_major_slice_mut(m1, nn, nn),
+        faer::Accum::Replace,
+        pj,
+        pj,
+        1.0,
+        par,
+    );
+    // ‖(WJ)² − I‖_F², four interleaved partial sums (a latency-bound reduction otherwise)
+    let mut d4 = [0.0f64; 4];
     for j in 0..nn {
-        for i in 0..nn {
-            let d = m1[(i, j)] - if i == j { 1.0 } else { 0.0 };
-            dist += d * d;
+        let c = &m1[j * nn..(j + 1) * nn];
+        let split = nn & !3;
+        for (i0, x) in c[..split].chunks_exact(4).enumerate() {
+            for q in 0..4 {
+                let d = x[q] - if 4 * i0 + q == j { 1.0 } else { 0.0 };
+                d4[q] += d * d;
+            }
+        }
+        for (i, &x) in c.iter().enumerate().skip(split) {
+            let d = x - if i == j { 1.0 } else { 0.0 };
+            d4[i % 4] += d * d;
         }
     }
+    let dist = (d4[0] + d4[2]) + (d4[1] + d4[3]);
     // (a NaN distance fails this test too)
     if dist.is_nan() || dist.sqrt() > 0.25 {
         return false;
     }
-    let mut out = faer::MatMut::from_column_major_slice_mut(v, nn, nn);
     faer::linalg::matmul::matmul(
-        out.as_mut(),
+        faer::MatMut::from_column_major_slice_mut(v, nn, nn),
         faer::Accum::Replace,
-        m1.as_ref(),
+        MatRef::from_column_major_slice(m1, nn, nn),
         wm,
         -0.5,
         par,
     );
-    for j in 0..nn {
-        for i in 0..nn {
-            out[(i, j)] += 1.5 * wm[(i, j)];
-        }
+    for (o, &x) in v.iter_mut().zip(w) {
+        *o += 1.5 * x;
     }
     true
 }
+
+/// Largest order of the stacked sign matrix (2n) for the unblocked least-squares solve in
+/// [`x_from_sign`]; faer's blocked QR above it.
+const SMALL_QR_ORDER: usize = 128;
 
 /// Solve [S12; S22 + I] X = −[S11 + I; S21] in the least-squares sense (the stable invariant
 /// subspace of H is ker(sign(H) + I) = range [I; X]).
 fn x_from_sign(s: MatRef<'_, f64>) -> Mat<f64> {
     let nn = s.nrows();
     let h = nn / 2;
+    if nn <= SMALL_QR_ORDER {
+        // unblocked Householder QR on plain buffers: at order 34 faer's blocked QR spent 21 µs
+        // (a tenth of the solve) on its set-up, not on the 60 k flops
+        let mut af = vec![0.0; nn * h];
+        let mut bf = vec![0.0; nn * h];
+        for j in 0..h {
+            let (sc, sr) = (s.col(j + h), s.col(j));
+            for (i, a) in af[j * nn..(j + 1) * nn].iter_mut().enumerate() {
+                *a = sc[i];
+            }
+            af[j * nn + h + j] += 1.0;
+            for (i, b) in bf[j * nn..(j + 1) * nn].iter_mut().enumerate() {
+                *b = -sr[i];
+            }
+            bf[j * nn + j] -= 1.0;
+        }
+        super::householder::least_squares(&mut af, nn, h, &mut bf, h);
+        return sym(MatRef::from_column_major_slice(&bf, nn, h).subrows(0, h));
+    }
     let mcoef = Mat::from_fn(nn, h, |i, j| {
         s[(i, j + h)] + if i >= h && i - h == j { 1.0 } else { 0.0 }
     });
@@ -1038,6 +1083,7 @@ pub fn solve_care(
 fn diagnose(p: &Reduced, e: ControlError, discrete: bool) -> ControlError {
     match e {
         ControlError::NotDichotomic { .. }
+        | ControlError::NotSeparated { .. }
         | ControlError::NotStabilising { .. }
         | ControlError::ResidualTooLarge { .. }
         | ControlError::Singular { .. }

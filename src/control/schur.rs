@@ -13,6 +13,8 @@
 //! `None` when the iteration does not converge, so the caller can fall back.
 #![allow(clippy::needless_range_loop)]
 
+use super::householder::{pythag, reflector};
+
 /// `(U, T)` column-major n×n with M = U T Uᵀ, T upper quasi-triangular (entries below the
 /// subdiagonal exactly zero, a nonzero subdiagonal entry only inside a standardised 2×2
 /// block of a complex pair); `None` when the QR iteration has not converged within
@@ -31,55 +33,6 @@ pub(crate) fn real_schur(m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
     } else {
         None
     }
-}
-
-/// Householder vector of x = (alpha, x[1..]) as LAPACK's DLARFG: (I − τvvᵀ)x = βe₁ with v₀ = 1;
-/// v[1..] overwrites x[1..]; returns (β, τ) (τ = 0 when x[1..] = 0: no reflection).
-#[inline(always)]
-fn reflector(alpha: f64, x: &mut [f64]) -> (f64, f64) {
-    let xnorm = norm2(x);
-    if xnorm == 0.0 {
-        return (alpha, 0.0);
-    }
-    let beta = -pythag(alpha, xnorm).copysign(alpha);
-    let tau = (beta - alpha) / beta;
-    let s = 1.0 / (alpha - beta);
-    for v in x.iter_mut() {
-        *v *= s;
-    }
-    (beta, tau)
-}
-
-/// √(x² + y²) without the cost of libm's `hypot` (a sixth of the whole Schur form's time at
-/// n = 17, measured) where neither square can overflow or underflow: then the plain formula's
-/// error is below 2 ulp; elsewhere `hypot`.
-#[inline(always)]
-fn pythag(x: f64, y: f64) -> f64 {
-    const LO: f64 = 1e-150;
-    const HI: f64 = 1e150;
-    let (ax, ay) = (x.abs(), y.abs());
-    let (big, small) = (ax.max(ay), ax.min(ay));
-    if big < HI && (small > LO || small == 0.0) && (big > LO || big == 0.0) {
-        (x * x + y * y).sqrt()
-    } else {
-        x.hypot(y)
-    }
-}
-
-/// Euclidean norm: the plain sum of squares where it can neither overflow nor lose accuracy
-/// to underflow, else scaled by the largest entry (as DNRM2 guards against both).
-#[inline(always)]
-fn norm2(x: &[f64]) -> f64 {
-    let ss: f64 = x.iter().map(|v| v * v).sum();
-    if ss.is_finite() && ss >= f64::MIN_POSITIVE / f64::EPSILON {
-        return ss.sqrt();
-    }
-    let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if scale == 0.0 || !scale.is_finite() {
-        return scale;
-    }
-    let ss: f64 = x.iter().map(|v| (v / scale) * (v / scale)).sum();
-    scale * ss.sqrt()
 }
 
 /// Reduce `h` to upper Hessenberg form by Householder reflections, accumulated into `z` (Q):

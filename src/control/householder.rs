@@ -1,0 +1,188 @@
+//! Householder reflections for the small dense kernels (the Schur form, the least-squares
+//! extraction of the Riccati solution from the matrix sign), and the small-order least-squares
+//! solve by Householder QR (LAPACK's DGEQR2, DORM2R and DTRTRS; Golub & Van Loan, *Matrix
+//! Computations*, 4th ed., §5.2 and §5.3.3).
+#![allow(clippy::needless_range_loop)]
+
+/// Householder vector of x = (alpha, x[1..]) as LAPACK's DLARFG: (I − τvvᵀ)x = βe₁ with v₀ = 1;
+/// v[1..] overwrites x[1..]; returns (β, τ) (τ = 0 when x[1..] = 0: no reflection).
+#[inline(always)]
+pub(crate) fn reflector(alpha: f64, x: &mut [f64]) -> (f64, f64) {
+    let xnorm = norm2(x);
+    if xnorm == 0.0 {
+        return (alpha, 0.0);
+    }
+    let beta = -pythag(alpha, xnorm).copysign(alpha);
+    let tau = (beta - alpha) / beta;
+    let s = 1.0 / (alpha - beta);
+    for v in x.iter_mut() {
+        *v *= s;
+    }
+    (beta, tau)
+}
+
+/// √(x² + y²) without the cost of libm's `hypot` (a sixth of the whole Schur form's time at
+/// n = 17, measured) where neither square can overflow or underflow: then the plain formula's
+/// error is below 2 ulp; elsewhere `hypot`.
+#[inline(always)]
+pub(crate) fn pythag(x: f64, y: f64) -> f64 {
+    const LO: f64 = 1e-150;
+    const HI: f64 = 1e150;
+    let (ax, ay) = (x.abs(), y.abs());
+    let (big, small) = (ax.max(ay), ax.min(ay));
+    if big < HI && (small > LO || small == 0.0) && (big > LO || big == 0.0) {
+        (x * x + y * y).sqrt()
+    } else {
+        x.hypot(y)
+    }
+}
+
+/// Euclidean norm: the plain sum of squares where it can neither overflow nor lose accuracy
+/// to underflow, else scaled by the largest entry (as DNRM2 guards against both).
+#[inline(always)]
+pub(crate) fn norm2(x: &[f64]) -> f64 {
+    let ss: f64 = x.iter().map(|v| v * v).sum();
+    if ss.is_finite() && ss >= f64::MIN_POSITIVE / f64::EPSILON {
+        return ss.sqrt();
+    }
+    let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if scale == 0.0 || !scale.is_finite() {
+        return scale;
+    }
+    let ss: f64 = x.iter().map(|v| (v / scale) * (v / scale)).sum();
+    scale * ss.sqrt()
+}
+
+/// Overwrite the first n rows of `b` (m×k, column-major) with the least-squares solution X of
+/// min ‖A X − B‖_F for the m×n `a` (column-major, m ≥ n; overwritten by its QR factors):
+/// Householder QR A = QR, then R X = (QᵀB)[..n]. A zero pivot of R gives non-finite entries,
+/// which the caller tests for.
+pub(crate) fn least_squares(a: &mut [f64], m: usize, n: usize, b: &mut [f64], k: usize) {
+    assert!(
+        m >= n && a.len() == m * n && b.len() == m * k,
+        "least_squares: shapes"
+    );
+    let mut taus = vec![0.0; n];
+    for j in 0..n {
+        let col = &mut a[j * m + j..(j + 1) * m];
+        let (beta, tau) = reflector(col[0], &mut col[1..]);
+        col[0] = 1.0;
+        taus[j] = tau;
+        if tau != 0.0 {
+            // v = a[j.., j] (v₀ = 1); columns j+1.. of A, then every column of B
+            let (head, tail) = a.split_at_mut((j + 1) * m);
+            let v = &head[j * m + j..];
+            for c in tail.chunks_exact_mut(m) {
+                apply(v, tau, &mut c[j..]);
+            }
+            for c in b.chunks_exact_mut(m) {
+                apply(v, tau, &mut c[j..]);
+            }
+        }
+        a[j * m + j] = beta;
+    }
+    // back substitution R X = (QᵀB)[..n], column by column of X
+    for c in b.chunks_exact_mut(m) {
+        for i in (0..n).rev() {
+            let xi = c[i] / a[i * m + i];
+            c[i] = xi;
+            if xi != 0.0 {
+                let rc = &a[i * m..i * m + i];
+                for (y, &r) in c[..i].iter_mut().zip(rc) {
+                    *y -= r * xi;
+                }
+            }
+        }
+    }
+}
+
+/// c ← (I − τvvᵀ)c.
+#[inline(always)]
+fn apply(v: &[f64], tau: f64, c: &mut [f64]) {
+    let mut s4 = [0.0f64; 4];
+    let split = v.len() & !3;
+    for (x, y) in v[..split].chunks_exact(4).zip(c[..split].chunks_exact(4)) {
+        for q in 0..4 {
+            s4[q] += x[q] * y[q];
+        }
+    }
+    let mut d = (s4[0] + s4[2]) + (s4[1] + s4[3]);
+    for (x, y) in v[split..].iter().zip(&c[split..]) {
+        d += x * y;
+    }
+    let t = tau * d;
+    for (y, &x) in c.iter_mut().zip(v) {
+        *y -= t * x;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::Mat;
+
+    fn lcg(s: &mut u64) -> f64 {
+        *s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((*s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    /// Against the normal-equation optimality condition Aᵀ(AX − B) = 0, to the backward-error
+    /// bound of Householder least squares (Higham, ASNA Thm 20.3): ‖Aᵀ(AX − B)‖_F ≤
+    /// c·m·n·ε·‖A‖_F(‖A‖_F‖X‖_F + ‖B‖_F), c = 10; and the consistent case's X exactly recovered
+    /// to κ(A)·that bound.
+    #[test]
+    fn least_squares_solutions_are_optimal() {
+        let mut s = 11u64;
+        for (m, n, k) in [
+            (1usize, 1usize, 1usize),
+            (4, 2, 2),
+            (34, 17, 17),
+            (40, 7, 3),
+            (9, 9, 2),
+        ] {
+            let a = Mat::from_fn(m, n, |_, _| lcg(&mut s));
+            let b = Mat::from_fn(m, k, |_, _| lcg(&mut s));
+            let mut af: Vec<f64> = (0..m * n).map(|q| a[(q % m, q / m)]).collect();
+            let mut bf: Vec<f64> = (0..m * k).map(|q| b[(q % m, q / m)]).collect();
+            least_squares(&mut af, m, n, &mut bf, k);
+            let x = Mat::from_fn(n, k, |i, j| bf[i + j * m]);
+            let g = a.transpose() * (&a * &x - &b);
+            let bound = 10.0
+                * (m * n) as f64
+                * f64::EPSILON
+                * a.norm_l2()
+                * (a.norm_l2() * x.norm_l2() + b.norm_l2());
+            assert!(
+                g.norm_l2() <= bound,
+                "m={m} n={n}: {:e} > {bound:e}",
+                g.norm_l2()
+            );
+            // consistent: B = A X₀
+            let x0 = Mat::from_fn(n, k, |_, _| lcg(&mut s));
+            let b0 = &a * &x0;
+            let mut af: Vec<f64> = (0..m * n).map(|q| a[(q % m, q / m)]).collect();
+            let mut bf: Vec<f64> = (0..m * k).map(|q| b0[(q % m, q / m)]).collect();
+            least_squares(&mut af, m, n, &mut bf, k);
+            let x = Mat::from_fn(n, k, |i, j| bf[i + j * m]);
+            let sv = a.singular_values().unwrap();
+            let kappa = sv[0] / sv[sv.len() - 1];
+            let tol = kappa * 10.0 * (m * n) as f64 * f64::EPSILON * x0.norm_l2();
+            assert!((&x - &x0).norm_l2() <= tol, "m={m} n={n}: consistent error");
+        }
+    }
+
+    #[test]
+    fn a_zero_pivot_gives_non_finite_entries() {
+        // the second column is zero: R₁₁ = 0 exactly
+        let (m, n) = (5, 3);
+        let mut s = 2u64;
+        let mut a: Vec<f64> = (0..m * n)
+            .map(|q| if q / m == 1 { 0.0 } else { lcg(&mut s) })
+            .collect();
+        let mut b = vec![1.0; m];
+        least_squares(&mut a, m, n, &mut b, 1);
+        assert!(b[..n].iter().any(|v| !v.is_finite()));
+    }
+}
