@@ -14,8 +14,13 @@
 //! discrete case as in Barraud 1977), each block a Kronecker system of order ≤ 4 solved by Gaussian
 //! elimination with complete pivoting, then transform back. Cost O(n³).
 //!
-//! The real Schur form comes from `nalgebra` (Francis double-shift QR): faer 0.24 keeps its real
-//! Schur routine crate-private.
+//! The real Schur form comes from an own Householder–Francis QR (`super::schur`, LAPACK's
+//! DLAHQR algorithm), with `nalgebra`'s as the fallback where it does not converge (faer 0.24
+//! keeps its real Schur routine crate-private).
+//!
+//! For a symmetric right-hand side (every use in the Riccati solvers) the continuous equation
+//! is solved for the blocks on and below the diagonal only, each mirrored (SLICOT SB03MY's
+//! problem; [`LyapunovOperator::solve_symmetric`]), half the work.
 //!
 //! A Kronecker block whose pivot falls below `ε·max|entries|` means the equation is (numerically)
 //! singular — eigenvalues with λᵢ + μⱼ ≈ 0 (continuous) or λᵢ μⱼ ≈ 1 (discrete) — and is reported as

@@ -127,15 +127,24 @@
 //!
 //! ## Performance notes
 //!
-//! The sign iteration costs about 8 inversions of the 2n×2n matrix J·H (LBLᵀ below order 512,
-//! parallel LU above; at order ≤ 64 the last steps are Newton–Schulz products); its update,
-//! symmetrisation and convergence measure are one pass over a contiguous buffer. One real Schur
-//! form of A − BK (nalgebra's unblocked QR: faer 0.24 keeps its own private) gives the
-//! closed-loop eigenvalues and, for the condition estimate, the operator of 5–9 triangular
-//! Lyapunov solves in the Schur basis; from n = 100 the correction solve runs beside the
-//! estimator on two threads (deterministic: the results do not depend on the thread), and
-//! without the estimate the eigenvalues come from faer's faster multishift QR. Set
-//! `estimate_condition: false` when only X and K are needed.
+//! The sign iteration costs about 8 inversions of the 2n×2n matrix J·H (below order 512 an own
+//! Bunch–Kaufman LDLᵀ inverse, `symmetric_inverse.rs`, AVX2 through pulp's runtime dispatch;
+//! parallel LU above; at order ≤ 64 the last steps are Newton–Schulz products); its update and
+//! convergence measure are one pass over a contiguous buffer. One real Schur form of A − BK
+//! (an own Householder–Francis QR, `schur.rs`, with nalgebra's as the fallback: faer 0.24 keeps
+//! its own private) gives the closed-loop eigenvalues and, for the condition estimate, the
+//! operator of 5–9 triangular Lyapunov solves in the Schur basis — symmetric ones, half the
+//! blocks, with the 2×2 blocks' Kronecker systems factored once per operator; from n = 100
+//! the correction solve runs beside the estimator on two threads (deterministic: the results
+//! do not depend on the thread), and without the estimate the eigenvalues come from faer's
+//! faster multishift QR. Below order 128 the least-squares extraction of X is an unblocked
+//! Householder QR (`householder.rs`). Set `estimate_condition: false` when only X and K are
+//! needed.
+//!
+//! Small faer `Mat`s have a padded column stride whose extra rows are not initialised, and
+//! faer's product kernels read along them: stale subnormal garbage there made an n = 17 solve
+//! a third slower, depending on what the heap held before (found by flushing subnormals one
+//! section at a time). The Newton–Schulz products therefore run on plain buffers.
 //!
 //! faer's high-level calls (`Mat::qr`, `&a * &b`, `eigenvalues`, …) take the global parallelism
 //! setting. `Mat::qr` then handed work to the thread pool even at order 34 (its blocked
