@@ -5,18 +5,44 @@
 #![allow(clippy::needless_range_loop)]
 
 /// Householder vector of x = (alpha, x[1..]) as LAPACK's DLARFG: (I − τvvᵀ)x = βe₁ with v₀ = 1;
-/// v[1..] overwrites x[1..]; returns (β, τ) (τ = 0 when x[1..] = 0: no reflection).
+/// v[1..] overwrites x[1..]; returns (β, τ) (τ = 0 when x[1..] = 0: no reflection). As DLARFG,
+/// when |β| < safmin/ε the vector is scaled up (by 1/(safmin/ε), at most 20 times) before the
+/// reflector is formed, so 1/(α − β) cannot overflow (review: subdiagonal entries of a
+/// skew-symmetric matrix, shrinking 33 decades per Francis sweep, reached the subnormal range
+/// and turned the iteration's entries into NaN).
 #[inline(always)]
 pub(crate) fn reflector(alpha: f64, x: &mut [f64]) -> (f64, f64) {
     let xnorm = norm2(x);
     if xnorm == 0.0 {
         return (alpha, 0.0);
     }
-    let beta = -pythag(alpha, xnorm).copysign(alpha);
+    let mut alpha = alpha;
+    let mut beta = -pythag(alpha, xnorm).copysign(alpha);
+    // LAPACK's DLAMCH('S')/DLAMCH('E'), with DLAMCH's ε = 2⁻⁵³
+    let safmin = f64::MIN_POSITIVE / (0.5 * f64::EPSILON);
+    let mut knt = 0;
+    if beta.abs() < safmin {
+        let rsafmn = 1.0 / safmin;
+        loop {
+            knt += 1;
+            for v in x.iter_mut() {
+                *v *= rsafmn;
+            }
+            beta *= rsafmn;
+            alpha *= rsafmn;
+            if beta.abs() >= safmin || knt >= 20 {
+                break;
+            }
+        }
+        beta = -pythag(alpha, norm2(x)).copysign(alpha);
+    }
     let tau = (beta - alpha) / beta;
     let s = 1.0 / (alpha - beta);
     for v in x.iter_mut() {
         *v *= s;
+    }
+    for _ in 0..knt {
+        beta *= safmin;
     }
     (beta, tau)
 }

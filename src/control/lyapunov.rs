@@ -54,6 +54,8 @@ impl RealSchur {
                 found: (m.nrows(), m.ncols()),
             });
         }
+        // (review: an inf entry went through nalgebra's fallback into T and NaN eigenvalues)
+        check_finite("Schur input", m)?;
         if n == 0 {
             return Ok(Self {
                 u: Mat::zeros(0, 0),
@@ -1037,6 +1039,16 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn non_finite_schur_input_is_an_error() {
+        let mut m = Mat::<f64>::identity(3, 3);
+        m[(1, 2)] = f64::INFINITY;
+        assert!(matches!(
+            RealSchur::new(m.as_ref()),
+            Err(ControlError::NonFinite { row: 1, col: 2, .. })
+        ));
     }
 
     #[test]

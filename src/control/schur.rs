@@ -21,13 +21,30 @@ use super::householder::{pythag, reflector};
 /// 30·max(10, n) iterations per eigenvalue block (DLAHQR's limit) or an entry is not finite.
 pub(crate) fn real_schur(m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
     assert_eq!(m.len(), n * n, "real_schur: m is not n×n");
-    let mut h = m.to_vec();
+    // as LAPACK's DGEES: a matrix whose largest entry lies outside [√safmin/ε, ε/√safmin] is
+    // scaled into that range first (by a power of two, exactly), since the deflation test
+    // treats subdiagonal entries below safmin·n/ε as zero (review: at 1e-300 the form was
+    // silently wrong, ‖M − UTUᵀ‖/‖M‖ ≈ 0.7)
+    let anrm = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let small = (f64::MIN_POSITIVE).sqrt() / f64::EPSILON;
+    let scale = if anrm > 0.0 && anrm.is_finite() && (anrm < small || anrm > 1.0 / small) {
+        // (the exponent capped so that the factor itself is finite: 1e-310 needs only 2¹⁰⁰⁰)
+        2f64.powi((-(anrm.log2().round() as i32)).clamp(-1000, 1000))
+    } else {
+        1.0
+    };
+    let mut h: Vec<f64> = m.iter().map(|v| v * scale).collect();
     let mut z = vec![0.0; n * n];
     for i in 0..n {
         z[i + i * n] = 1.0;
     }
     hessenberg(&mut h, &mut z, n);
     francis(&mut h, &mut z, n)?;
+    if scale != 1.0 {
+        for v in h.iter_mut() {
+            *v /= scale;
+        }
+    }
     if h.iter().chain(z.iter()).all(|v| v.is_finite()) {
         Some((z, h))
     } else {
@@ -470,7 +487,11 @@ mod tests {
                 );
                 let (a, b, c, d) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
                 assert_eq!(a, d, "n={n} block {i} not standardised");
-                assert!(b * c < 0.0, "n={n} block {i} has real eigenvalues");
+                // (signs, not b·c: the product underflows at the tiny scales)
+                assert!(
+                    b != 0.0 && c != 0.0 && (b < 0.0) != (c < 0.0),
+                    "n={n} block {i} has real eigenvalues"
+                );
                 let im = (b.abs().sqrt()) * (c.abs().sqrt());
                 ev.push((a, im));
                 ev.push((a, -im));
@@ -535,6 +556,53 @@ mod tests {
         ] {
             let m = Mat::from_fn(2, 2, |i, j| [[a, b], [c, d]][i][j]);
             check(&m, true);
+        }
+    }
+
+    /// Matrices with zero diagonals whose subdiagonal entries shrink by many decades per sweep
+    /// (skew-symmetric: review, 1 in 40 random ones at n = 17–33 and 4 of 200 tridiagonal ones
+    /// failed before DLARFG's rescaling in the reflector): all converge, backward stable.
+    #[test]
+    fn skew_symmetric_matrices_converge() {
+        let mut s = 5u64;
+        for k in 0..200 {
+            let n = 17 + k % 17;
+            let g = Mat::from_fn(n, n, |_, _| lcg(&mut s));
+            check(&(&g - g.transpose()), false);
+        }
+        for k in 0..200 {
+            let n = 5 + k % 30;
+            let mut m = Mat::<f64>::zeros(n, n);
+            for i in 0..n - 1 {
+                let v = lcg(&mut s) + 0.6;
+                m[(i + 1, i)] = v;
+                m[(i, i + 1)] = -v;
+            }
+            check(&m, false);
+        }
+    }
+
+    /// Tiny and huge matrices (review: at 1e-300 and below the form was silently wrong before
+    /// the DGEES-style scaling): backward stable at every scale, the 2×2 rotation block kept.
+    #[test]
+    fn extreme_scales_are_handled() {
+        for sc in [1e-310, 1e-300, 1e-200, 1e200, 1e300] {
+            // eigenvalues sc·(1 ± i) (faer's own eigenvalue routine reports a real double one
+            // at 1e-310, so the comparison is with the exact values)
+            let m = Mat::from_fn(2, 2, |i, j| [[1.0, 1.0], [-1.0, 1.0]][i][j] * sc);
+            check(&m, false);
+            let flat: Vec<f64> = (0..4).map(|q| m[(q % 2, q / 2)]).collect();
+            let (_, t) = real_schur(&flat, 2).expect("converges");
+            let im = t[2].abs().sqrt() * t[1].abs().sqrt();
+            // (plus two subnormal spacings: at 1e-310 the result is rounded to that grid)
+            let tol = 4.0 * f64::EPSILON * sc + 2.0 * f64::from_bits(1);
+            assert!((t[0] - sc).abs() <= tol, "{sc:e}: {t:?}");
+            assert!((im - sc).abs() <= tol, "{sc:e}: {t:?}");
+            let mut s = 9u64;
+            for n in [3usize, 5, 17] {
+                let m = Mat::from_fn(n, n, |_, _| lcg(&mut s) * sc);
+                check(&m, false);
+            }
         }
     }
 }
