@@ -499,7 +499,8 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
             } else {
                 1.0
             };
-            // W_new = (W/c + c·J V J)/2 into V's buffer, column by column, symmetrised below.
+            // W_new = (W/c + c·J V J)/2 into V's buffer, column by column (symmetric already
+            // when V is: see below).
             // (J V J)ᵢⱼ = a(i)·b(j)·V[σ(i), σ(j)] with σ(i) = i ± h (the halves swapped),
             // a(i) = 1 for i < h and −1 after, b(j) = −1 for j < h and 1 after; so column j reads
             // column σ(j) of V with its halves swapped (the arithmetic is that of 0.5·(w/c + c·x)
