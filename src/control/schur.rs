@@ -7,10 +7,11 @@
 //! entries and off-diagonal entries of opposite signs for a complex pair; a real pair is split
 //! into two 1×1 blocks).
 //!
-//! Why not nalgebra's (the fallback, [`super::lyapunov::RealSchur`]): at the orders of a vehicle
-//! model its generic reflections cost several times the arithmetic (measured at n = 17: about
-//! a tenth of a Riccati solve). This version works on two column-major buffers and returns
-//! `None` when the iteration does not converge, so the caller can fall back.
+//! Why not only nalgebra's (the fallback, [`super::lyapunov::RealSchur`]): this version is a
+//! little faster at a vehicle model's order (measured at n = 17 on a random matrix: 25 µs
+//! against nalgebra's 27 µs), it scales tiny and huge matrices first as LAPACK's DGEES does,
+//! and it returns `None` when the iteration does not converge, so the caller can fall back. It
+//! works on two column-major buffers.
 #![allow(clippy::needless_range_loop)]
 
 use super::householder::{pythag, reflector};
