@@ -1,7 +1,7 @@
 //! Diagonal balancing of a square matrix (Osborne 1960; Parlett & Reinsch 1969, "Balancing a
 //! matrix for calculation of eigenvalues and eigenvectors", Numer. Math. 13), the scaling step of
 //! LAPACK's xGEBAL: powers of two only, so T⁻¹AT is computed exactly.
-use faer::Mat;
+use faer::{Mat, MatRef};
 
 /// Diagonal balancing of A by Osborne's iteration with powers of two (the scaling of LAPACK's
 /// xGEBAL, Parlett & Reinsch 1969): returns t with T = diag(t) such that T⁻¹AT has rows and columns
@@ -46,4 +46,22 @@ pub fn balance(a: &Mat<f64>) -> Vec<f64> {
         }
     }
     t
+}
+
+/// The square system matrix [A B; 0 0] of the pair (A, B): what SLICOT's TB01ID balances (the
+/// rows of [A B] and the columns of A; the zero rows leave B's column scaling at 1), and the
+/// generator (times the sample period) of the zero-order-hold discretisation and of Van Loan's
+/// sampled weights (`discretize`).
+pub(crate) fn system_matrix(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let n = a.nrows();
+    let m = b.ncols();
+    Mat::from_fn(n + m, n + m, |i, j| {
+        if i < n && j < n {
+            a[(i, j)]
+        } else if i < n {
+            b[(i, j - n)]
+        } else {
+            0.0
+        }
+    })
 }

@@ -156,15 +156,8 @@ pub fn c2d_zoh(
             reason: "sample time must be positive and finite",
         });
     }
-    let big = Mat::from_fn(n + m, n + m, |i, j| {
-        if i < n && j < n {
-            h * a[(i, j)]
-        } else if i < n {
-            h * b[(i, j - n)]
-        } else {
-            0.0
-        }
-    });
+    let sys = super::balance::system_matrix(a, b);
+    let big = Mat::from_fn(n + m, n + m, |i, j| h * sys[(i, j)]);
     let e = expm(big.as_ref())?;
     let phi = e.as_ref().submatrix(0, 0, n, n).to_owned();
     let gam = e.as_ref().submatrix(0, n, n, m).to_owned();
@@ -201,15 +194,8 @@ pub fn sampled_lqr_weights(
         });
     }
     let k = n + m;
-    let f = |i: usize, j: usize| -> f64 {
-        if i < n && j < n {
-            a[(i, j)]
-        } else if i < n {
-            b[(i, j - n)]
-        } else {
-            0.0
-        }
-    };
+    let sys = super::balance::system_matrix(a, b);
+    let f = |i: usize, j: usize| -> f64 { sys[(i, j)] };
     let w = |i: usize, j: usize| -> f64 {
         match (i < n, j < n) {
             (true, true) => q[(i, j)],

@@ -1,6 +1,6 @@
-//! Householder reflections for the small dense kernels (the Schur form, the least-squares
-//! extraction of the Riccati solution from the matrix sign), and the small-order least-squares
-//! solve by Householder QR (LAPACK's DGEQR2, DORM2R and DTRTRS; Golub & Van Loan, *Matrix
+//! Householder reflections and a dot product for the small dense kernels (the Schur form, the
+//! Lyapunov block solves, the least-squares extraction of the Riccati solution from the matrix
+//! sign), and the small-order least-squares solve by Householder QR (LAPACK's DGEQR2, DORM2R and DTRTRS; Golub & Van Loan, *Matrix
 //! Computations*, 4th ed., §5.2 and §5.3.3).
 #![allow(clippy::needless_range_loop)]
 
@@ -125,21 +125,31 @@ pub(crate) fn least_squares(a: &mut [f64], m: usize, n: usize, b: &mut [f64], k:
 /// c ← (I − τvvᵀ)c.
 #[inline(always)]
 fn apply(v: &[f64], tau: f64, c: &mut [f64]) {
-    let mut s4 = [0.0f64; 4];
-    let split = v.len() & !3;
-    for (x, y) in v[..split].chunks_exact(4).zip(c[..split].chunks_exact(4)) {
-        for q in 0..4 {
-            s4[q] += x[q] * y[q];
-        }
-    }
-    let mut d = (s4[0] + s4[2]) + (s4[1] + s4[3]);
-    for (x, y) in v[split..].iter().zip(&c[split..]) {
-        d += x * y;
-    }
-    let t = tau * d;
+    let t = tau * dot(v, c);
     for (y, &x) in c.iter_mut().zip(v) {
         *y -= t * x;
     }
+}
+
+/// Dot product of two equal-length slices with four interleaved partial sums (a fixed order,
+/// so the result is the same on every target; the compiler can keep the four sums in one
+/// vector register, and the reduction is not one latency chain).
+#[inline(always)]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    let (ac, ar) = a.split_at(a.len() & !3);
+    let (bc, br) = b.split_at(ac.len());
+    let mut s = [0.0f64; 4];
+    for (x, y) in ac.chunks_exact(4).zip(bc.chunks_exact(4)) {
+        for q in 0..4 {
+            s[q] += x[q] * y[q];
+        }
+    }
+    let mut t = (s[0] + s[2]) + (s[1] + s[3]);
+    for (x, y) in ar.iter().zip(br) {
+        t += x * y;
+    }
+    t
 }
 
 #[cfg(test)]

@@ -30,6 +30,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::error::{check_finite, check_shape, ControlError};
+use super::householder::dot;
 use faer::{Mat, MatRef};
 
 /// A real Schur decomposition `M = U T Uᵀ` with its diagonal block structure.
@@ -433,6 +434,50 @@ fn block_solve(
     Ok(y)
 }
 
+/// The diagonal block (size 1 or 2) of a matrix read through `at`.
+#[inline(always)]
+fn block2(at: impl Fn(usize, usize) -> f64, size: usize) -> [[f64; 2]; 2] {
+    let mut b = [[0.0; 2]; 2];
+    for (i, row) in b.iter_mut().enumerate().take(size) {
+        for (j, v) in row.iter_mut().enumerate().take(size) {
+            *v = at(i, j);
+        }
+    }
+    b
+}
+
+/// The Kronecker matrix of the block equation L Z + Z R = S (Sylvester) or L Z R − Z = S
+/// (Stein) for the bi×bj block Z, vec index ii + jj·bi, from the diagonal blocks L (bi×bi) and
+/// R (bj×bj).
+#[inline(always)]
+fn kronecker(
+    kind: Kind,
+    lb: &[[f64; 2]; 2],
+    rb: &[[f64; 2]; 2],
+    bi: usize,
+    bj: usize,
+) -> [[f64; 4]; 4] {
+    let mut mm = [[0.0f64; 4]; 4];
+    for jj in 0..bj {
+        for ii in 0..bi {
+            let row = ii + jj * bi;
+            for qj in 0..bj {
+                for qi in 0..bi {
+                    let col = qi + qj * bi;
+                    let (lv, rv) = (lb[ii][qi], rb[qj][jj]);
+                    mm[row][col] = match kind {
+                        Kind::Sylvester => {
+                            (if qj == jj { lv } else { 0.0 }) + (if qi == ii { rv } else { 0.0 })
+                        }
+                        Kind::Stein => lv * rv - if row == col { 1.0 } else { 0.0 },
+                    };
+                }
+            }
+        }
+    }
+    mm
+}
+
 /// What one block step of [`block_solve`] reads.
 struct BlockCtx<'a> {
     kind: Kind,
@@ -511,26 +556,13 @@ fn block_step<const BI: usize, const BJ: usize>(
     }
     // Kronecker system for the bi×bj block Z: vec index p = ii + jj*bi
     let p = bi * bj;
-    let mut mm = [[0.0f64; 4]; 4];
+    let lb = block2(|a, b| l.at(i0 + a, i0 + b), bi);
+    let rb = block2(|a, b| r.at(j0 + a, j0 + b), bj);
+    let mut mm = kronecker(kind, &lb, &rb, bi, bj);
     let mut rr = [0.0f64; 4];
     for jj in 0..bj {
         for ii in 0..bi {
-            let row = ii + jj * bi;
-            rr[row] = s[ii][jj];
-            for qj in 0..bj {
-                for qi in 0..bi {
-                    let col = qi + qj * bi;
-                    let lv = l.at(i0 + ii, i0 + qi);
-                    let rv = r.at(j0 + qj, j0 + jj);
-                    let v = match kind {
-                        Kind::Sylvester => {
-                            (if qj == jj { lv } else { 0.0 }) + (if qi == ii { rv } else { 0.0 })
-                        }
-                        Kind::Stein => lv * rv - if row == col { 1.0 } else { 0.0 },
-                    };
-                    mm[row][col] = v;
-                }
-            }
+            rr[ii + jj * bi] = s[ii][jj];
         }
     }
     if !small_solve(p, &mut mm, &mut rr, smin) {
@@ -559,27 +591,6 @@ fn block_step<const BI: usize, const BJ: usize>(
         }
     }
     Ok(())
-}
-
-/// Dot product of two equal-length slices with four interleaved partial sums (a fixed order,
-/// so the result is the same on every target; the compiler can keep the four sums in one
-/// vector register).
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    debug_assert_eq!(a.len(), b.len());
-    let (ac, ar) = a.split_at(a.len() & !3);
-    let (bc, br) = b.split_at(ac.len());
-    let mut s = [0.0f64; 4];
-    for (x, y) in ac.chunks_exact(4).zip(bc.chunks_exact(4)) {
-        for q in 0..4 {
-            s[q] += x[q] * y[q];
-        }
-    }
-    let mut t = (s[0] + s[2]) + (s[1] + s[3]);
-    for (x, y) in ar.iter().zip(br) {
-        t += x * y;
-    }
-    t
 }
 
 /// Solve `Tᵀ Y + Y T = C` for symmetric C and Y, T upper quasi-triangular with blocks `tb`
@@ -683,30 +694,10 @@ fn symmetric_factors(t: &Dense, tb: &[(usize, usize)]) -> Vec<BlockFactor> {
                 });
                 continue;
             }
-            // (T(I,I)ᵀ Z)[ii][jj] = Σ_qi T[i0+qi, i0+ii] Z[qi][jj],
-            // (Z T(J,J))[ii][jj] = Σ_qj Z[ii][qj] T[j0+qj, j0+jj]
-            let mut mm = [[0.0f64; 4]; 4];
-            for jj in 0..bj {
-                for ii in 0..bi {
-                    let row = ii + jj * bi;
-                    for qj in 0..bj {
-                        for qi in 0..bi {
-                            let col = qi + qj * bi;
-                            let lv = if qj == jj {
-                                t.at(i0 + qi, i0 + ii)
-                            } else {
-                                0.0
-                            };
-                            let rv = if qi == ii {
-                                t.at(j0 + qj, j0 + jj)
-                            } else {
-                                0.0
-                            };
-                            mm[row][col] = lv + rv;
-                        }
-                    }
-                }
-            }
+            // L = T(I,I)ᵀ, R = T(J,J)
+            let lb = block2(|a, b| t.at(i0 + b, i0 + a), bi);
+            let rb = block2(|a, b| t.at(j0 + a, j0 + b), bj);
+            let mm = kronecker(Kind::Sylvester, &lb, &rb, bi, bj);
             out.push(match SmallLu::factor(bi * bj, &mm, smin) {
                 Some(lu) => BlockFactor::Lu(lu),
                 None => BlockFactor::Singular,

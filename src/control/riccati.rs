@@ -820,16 +820,7 @@ fn pbh_diagnose(a: MatRef<'_, f64>, b: MatRef<'_, f64>, discrete: bool) -> Optio
     // (balancing the pair as SLICOT's TB01ID does the system matrix: the rows of [A B] and the
     // columns of A, here through the square matrix [A B; 0 0], whose zero rows leave the
     // scaling of B's columns at 1)
-    let aug = Mat::from_fn(n + m, n + m, |i, j| {
-        if i < n && j < n {
-            a[(i, j)]
-        } else if i < n {
-            b[(i, j - n)]
-        } else {
-            0.0
-        }
-    });
-    let t = super::balance::balance(&aug);
+    let t = super::balance::balance(&super::balance::system_matrix(a, b));
     let ab = Mat::from_fn(n, n, |i, j| a[(i, j)] * t[j] / t[i]);
     let bb = Mat::from_fn(n, m, |i, j| b[(i, j)] / t[i]);
     let (a, b) = (ab.as_ref(), bb.as_ref());
