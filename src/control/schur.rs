@@ -456,8 +456,8 @@ mod tests {
     /// and Givens QR are backward stable with a small multiple of n·ε, Golub & Van Loan
     /// §7.5.6), the structure (zero below the subdiagonal, no two consecutive nonzero
     /// subdiagonal entries, every 2×2 block standardised with a complex pair), and the
-    /// eigenvalues against faer's to 1e-8 relative after sorting (well-separated random
-    /// spectra: κ(λ) is modest).
+    /// eigenvalues against faer's, after sorting, to the Bauer–Fike bound of the two backward
+    /// errors (for diagonalisable matrices).
     fn check(m: &Mat<f64>, compare_eigenvalues: bool) {
         let n = m.nrows();
         let flat: Vec<f64> = (0..n * n).map(|k| m[(k % n, k / n)]).collect();
@@ -509,10 +509,18 @@ mod tests {
                 |a: &(f64, f64), b: &(f64, f64)| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1));
             fe.sort_by(key);
             ev.sort_by(key);
-            let sc = m.norm_l2().max(f64::MIN_POSITIVE);
+            // Bauer–Fike: a backward error E moves every eigenvalue by at most κ₂(V)·‖E‖₂,
+            // V the eigenvector matrix (Golub & Van Loan, Thm 7.2.2); ours and faer's are each
+            // within the backward-error bound above, so they differ by at most twice that
+            let sv = m.eigen().unwrap().U().singular_values().unwrap();
+            let kappa = sv[0] / sv[sv.len() - 1];
+            let bound = 2.0 * kappa * tol * m.norm_l2();
             for (x, y) in ev.iter().zip(&fe) {
                 let d = (x.0 - y.0).hypot(x.1 - y.1);
-                assert!(d <= 1e-8 * sc, "n={n} eigenvalue {x:?} vs faer {y:?}");
+                assert!(
+                    d <= bound,
+                    "n={n} eigenvalue {x:?} vs faer {y:?} (bound {bound:e})"
+                );
             }
         }
     }

@@ -337,7 +337,8 @@ mod tests {
     /// random indefinite matrices up to 10⁸ badly scaled, with and without a zero diagonal
     /// (which forces 2×2 pivots): the residual ‖WX − I‖_F is within 2× faer's at the median
     /// (measured 1.05–1.26) and within the normwise backward-error bound 10·n·ε·‖W‖_F‖X‖_F of
-    /// a stable inverse; log|det W| agrees with faer's LU to 1e-10 relative.
+    /// a stable inverse; log|det W| agrees with faer's LU to the first-order effect of both
+    /// backward errors.
     #[test]
     fn inverses_are_as_accurate_as_faers() {
         let mut ws = Workspace::default();
@@ -361,11 +362,16 @@ mod tests {
                         let fi = wm.lblt(Side::Lower).inverse();
                         let fi = Mat::from_fn(n, n, |i, j| 0.5 * (fi[(i, j)] + fi[(j, i)]));
                         ratios.push(r / residual(&w, &fi, n).max(f64::MIN_POSITIVE));
+                        // log|det(W + E)| − log|det W| = log|det(I + W⁻¹E)| ≤ n·‖W⁻¹‖‖E‖ to first
+                        // order, and both factorisations have ‖E‖_F ≤ 10·n·ε·‖W‖_F (the bound
+                        // above): twice n·10·n·ε·κ_F, κ_F = ‖W‖_F‖W⁻¹‖_F
+                        let ld_tol =
+                            2.0 * (n * n) as f64 * 10.0 * f64::EPSILON * wm.norm_l2() * x.norm_l2();
                         let lu = wm.partial_piv_lu();
                         let u = lu.U();
                         let ld: f64 = (0..n).map(|i| u[(i, i)].abs().ln()).sum();
                         assert!(
-                            (logdet - ld).abs() <= 1e-10 * ld.abs().max(1.0),
+                            (logdet - ld).abs() <= ld_tol,
                             "n={n} log|det| {logdet} vs {ld}"
                         );
                     }
@@ -388,7 +394,9 @@ mod tests {
         let mut out = vec![0.0; n * n];
         inverse_logdet(&w, n, &mut ws, &mut out).expect("regular");
         assert!(ws.two.iter().any(|&t| t), "no 2×2 pivot on a zero diagonal");
-        assert!(residual(&w, &as_mat(&out, n), n) <= 1e-12);
+        let x = as_mat(&out, n);
+        let bound = 10.0 * n as f64 * f64::EPSILON * as_mat(&w, n).norm_l2() * x.norm_l2();
+        assert!(residual(&w, &x, n) <= bound);
     }
 
     #[test]
