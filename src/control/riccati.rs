@@ -534,19 +534,25 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
         }
         // the entrywise 1-norms of W_new and of W_new − W (four interleaved partial sums: the
         // sums' latency chains, not the additions, bound this loop)
-        let (mut n4, mut d4) = ([0.0f64; 4], [0.0f64; 4]);
+        // and the squared Frobenius norm of W_new − W
+        let (mut n4, mut d4, mut f4) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
         let split = v.len() & !3;
         for (x, y) in v[..split].chunks_exact(4).zip(w[..split].chunks_exact(4)) {
             for q in 0..4 {
+                let d = x[q] - y[q];
                 n4[q] += x[q].abs();
-                d4[q] += (x[q] - y[q]).abs();
+                d4[q] += d.abs();
+                f4[q] += d * d;
             }
         }
         let mut norm = (n4[0] + n4[2]) + (n4[1] + n4[3]);
         let mut diff = (d4[0] + d4[2]) + (d4[1] + d4[3]);
+        let mut diff_f2 = (f4[0] + f4[2]) + (f4[1] + f4[3]);
         for (x, y) in v[split..].iter().zip(&w[split..]) {
+            let d = x - y;
             norm += x.abs();
-            diff += (x - y).abs();
+            diff += d.abs();
+            diff_f2 += d * d;
         }
         std::mem::swap(&mut w, &mut v);
         let rel = diff / norm.max(f64::MIN_POSITIVE);
@@ -554,6 +560,14 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
             return Err(ControlError::NoConvergence {
                 stage: "matrix sign function",
             });
+        }
+        // the step just taken was unscaled: its new iterate's error is predicted from the
+        // change ([`QUADRATIC_STOP`])
+        let unscaled = schulz || !scaling;
+        let order_two = if schulz { 1.5 } else { 0.5 };
+        if unscaled && 2.0 * order_two * diff_f2 <= QUADRATIC_STOP {
+            converged = true;
+            break;
         }
         if rel < 1e-2 {
             scaling = false;
@@ -582,6 +596,20 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
     });
     Ok((s, iters))
 }
+
+/// Stopping rule of the sign iteration from its quadratic convergence: stop after an unscaled
+/// step whose predicted relative error is below ε. With S_k = S + E (E commutes with S = sign H,
+/// as every iterate is a rational function of H in exact arithmetic): Newton gives
+/// S_{k+1} − S = ½S_k⁻¹E², Newton–Schulz S_{k+1} − S = −(3SE² + E³)/2 (Higham, *Functions of
+/// Matrices*, §5.3 and eq. 5.44 for the Newton test), so ‖S_{k+1} − S‖_F ≤ c·‖S‖₂·‖E‖_F²
+/// to first order, c = ½ (with ‖S_k⁻¹‖₂ ≈ ‖S‖₂) or 3/2. ‖S‖₂ ≤ ‖S_{k+1}‖_F to first order,
+/// and ‖E‖_F ≈ d = ‖S_{k+1} − S_k‖_F = ‖W_{k+1} − W_k‖_F (J is orthogonal): the relative error
+/// of S_{k+1} is at most about c·d². The rule 2·c·d² ≤ ε leaves a factor 2 for the
+/// higher-order terms. It saves the last step of the old rule (a change at rounding level,
+/// which only confirmed convergence): at n = 17 the random benchmark stops after a
+/// Newton–Schulz step with d = 5.4e-9, a predicted error of 4e-17 (its next change, measured:
+/// 4e-15 absolute, at rounding level).
+const QUADRATIC_STOP: f64 = f64::EPSILON;
 
 /// Relative change of the sign iteration below which Newton–Schulz steps are tried (the
 /// threshold at which determinant scaling stops). Both iterations converge quadratically to the
