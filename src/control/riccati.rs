@@ -434,18 +434,18 @@ fn lu_inverse_logdet(w: MatRef<'_, f64>, par: faer::Par) -> Option<(Mat<f64>, f6
 /// Newton iteration for sign(H) carried out on W = J H (Byers 1987): W ← (W/c + c·J W⁻¹ J)/2,
 /// c = |det W|^{1/2n} (determinant scaling, Byers 1987; Kenney & Laub 1991) until the relative
 /// change is small; at order ≤ [`SCHULZ_MAX_ORDER`] the last steps are guarded Newton–Schulz
-/// steps ([`newton_schulz_step`]). Returns sign(H) = −J W and the number of iterations (both
-/// kinds).
+/// steps ([`newton_schulz_step`]). Returns the converged W = J·sign(H) (column-major, order
+/// 2n; sign(H) = −J W) and the number of iterations (both kinds).
 ///
 /// The iterate lives in one contiguous column-major buffer, updated, symmetrised and measured in
 /// one pass per iteration.
-fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize), ControlError> {
+fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Vec<f64>, usize), ControlError> {
     let nn = w0.nrows();
     let h = nn / 2;
-    let mut w: Vec<f64> = (0..nn)
-        .flat_map(|j| (0..nn).map(move |i| (i, j)))
-        .map(|(i, j)| w0[(i, j)])
-        .collect();
+    let mut w: Vec<f64> = Vec::with_capacity(nn * nn);
+    for j in 0..nn {
+        w.extend_from_slice(w0.col_as_slice(j));
+    }
     drop(w0);
     let mut v = vec![0.0; nn * nn];
     // W⁻¹ and the inverse's work space, reused across the iterations
@@ -499,12 +499,15 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
             } else {
                 1.0
             };
+            // (W/c as W·(1/c): a division per entry cost as much as the rest of the pass; the
+            // scaling is a heuristic factor, and without it both are exact)
+            let c_inv = 1.0 / c;
             // W_new = (W/c + c·J V J)/2 into V's buffer, column by column (symmetric already
             // when V is: see below).
             // (J V J)ᵢⱼ = a(i)·b(j)·V[σ(i), σ(j)] with σ(i) = i ± h (the halves swapped),
             // a(i) = 1 for i < h and −1 after, b(j) = −1 for j < h and 1 after; so column j reads
             // column σ(j) of V with its halves swapped (the arithmetic is that of 0.5·(w/c + c·x)
-            // entry by entry)
+            // entry by entry, W/c taken as W·(1/c))
             for j in 0..nn {
                 let (sj, bj) = if j < h { (j + h, -1.0) } else { (j - h, 1.0) };
                 let vcol = &vinv[sj * nn..(sj + 1) * nn];
@@ -512,10 +515,10 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
                 let (w1, w2) = w[j * nn..(j + 1) * nn].split_at(h);
                 let (o1, o2) = v[j * nn..(j + 1) * nn].split_at_mut(h);
                 for ((o, &wv), &vv) in o1.iter_mut().zip(w1).zip(v2) {
-                    *o = 0.5 * (wv / c + c * (bj * vv));
+                    *o = 0.5 * (wv * c_inv + c * (bj * vv));
                 }
                 for ((o, &wv), &vv) in o2.iter_mut().zip(w2).zip(v1) {
-                    *o = 0.5 * (wv / c + c * (-bj * vv));
+                    *o = 0.5 * (wv * c_inv + c * (-bj * vv));
                 }
             }
         }
@@ -586,15 +589,7 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Mat<f64>, usize
             stage: "matrix sign function",
         });
     }
-    // S = −J W = [−W21, −W22; W11, W12]
-    let s = Mat::from_fn(nn, nn, |i, j| {
-        if i < h {
-            -w[(i + h) + j * nn]
-        } else {
-            w[(i - h) + j * nn]
-        }
-    });
-    Ok((s, iters))
+    Ok((w, iters))
 }
 
 /// Stopping rule of the sign iteration from its quadratic convergence: stop after an unscaled
@@ -693,33 +688,39 @@ fn newton_schulz_step(
 const SMALL_QR_ORDER: usize = 128;
 
 /// Solve [S12; S22 + I] X = −[S11 + I; S21] in the least-squares sense (the stable invariant
-/// subspace of H is ker(sign(H) + I) = range [I; X]).
-fn x_from_sign(s: MatRef<'_, f64>) -> Mat<f64> {
-    let nn = s.nrows();
+/// subspace of H is ker(sign(H) + I) = range [I; X]), for S = sign(H) = −J W given the
+/// column-major W of order 2n: column j of S is [−W[n.., j]; W[..n, j]].
+fn x_from_sign(w: &[f64], nn: usize) -> Mat<f64> {
     let h = nn / 2;
+    // column j of S into `out` (length nn)
+    let s_col = |j: usize, out: &mut [f64]| {
+        let c = &w[j * nn..(j + 1) * nn];
+        for (o, &x) in out[..h].iter_mut().zip(&c[h..]) {
+            *o = -x;
+        }
+        out[h..].copy_from_slice(&c[..h]);
+    };
+    // A = [S12; S22 + I], B = −[S11 + I; S21]
+    let mut af = vec![0.0; nn * h];
+    let mut bf = vec![0.0; nn * h];
+    for j in 0..h {
+        s_col(j + h, &mut af[j * nn..(j + 1) * nn]);
+        af[j * nn + h + j] += 1.0;
+        let bc = &mut bf[j * nn..(j + 1) * nn];
+        s_col(j, bc);
+        for b in bc.iter_mut() {
+            *b = -*b;
+        }
+        bc[j] -= 1.0;
+    }
     if nn <= SMALL_QR_ORDER {
         // unblocked Householder QR on plain buffers: at order 34 faer's blocked QR spent 21 µs
         // (a tenth of the solve) on its set-up, not on the 60 k flops
-        let mut af = vec![0.0; nn * h];
-        let mut bf = vec![0.0; nn * h];
-        for j in 0..h {
-            let (sc, sr) = (s.col(j + h), s.col(j));
-            for (i, a) in af[j * nn..(j + 1) * nn].iter_mut().enumerate() {
-                *a = sc[i];
-            }
-            af[j * nn + h + j] += 1.0;
-            for (i, b) in bf[j * nn..(j + 1) * nn].iter_mut().enumerate() {
-                *b = -sr[i];
-            }
-            bf[j * nn + j] -= 1.0;
-        }
         super::householder::least_squares(&mut af, nn, h, &mut bf, h);
         return sym(MatRef::from_column_major_slice(&bf, nn, h).subrows(0, h));
     }
-    let mcoef = Mat::from_fn(nn, h, |i, j| {
-        s[(i, j + h)] + if i >= h && i - h == j { 1.0 } else { 0.0 }
-    });
-    let mut rhs = Mat::from_fn(nn, h, |i, j| -(s[(i, j)] + if i == j { 1.0 } else { 0.0 }));
+    let mcoef = MatRef::from_column_major_slice(&af, nn, h).to_owned();
+    let mut rhs = MatRef::from_column_major_slice(&bf, nn, h).to_owned();
     // faer's low-level QR with explicit parallelism: `Mat::qr` takes the global setting
     // (threads), and at order 34 the thread hand-off cost more than the whole rest of the solve
     // (measured at n = 17: 560 µs per CARE with it, 340 µs without; most of the difference was
@@ -1159,7 +1160,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             })
         }
     };
-    let mut x = scaled(x_from_sign(sgn.as_ref()).as_ref(), sc);
+    let mut x = scaled(x_from_sign(&sgn, 2 * n).as_ref(), sc);
     if !all_finite(x.as_ref()) {
         return Err(ControlError::NotDichotomic {
             reason: SIGN_FAILED,
@@ -1625,7 +1626,7 @@ fn dare_core(
         Ok(v) => v,
         Err(_) => return Err(not_dich(threshold)),
     };
-    let mut x = scaled(x_from_sign(sgn.as_ref()).as_ref(), sc);
+    let mut x = scaled(x_from_sign(&sgn, 2 * n).as_ref(), sc);
     if !all_finite(x.as_ref()) {
         return Err(not_dich(threshold));
     }
