@@ -169,13 +169,11 @@ fn carex_collection() {
         };
         let (mut row, r) = run_one(&p, false);
         if k == 20 {
-            // BB01AD 4.4 (rotating axle, n = 421; SciPy: known failure). Refused. A is Hurwitz by
-            // its computed eigenvalues, but ‖A‖_F ≈ 6e11, and the closed loop's lightly damped
-            // modes (−0.016 ± 18 081i) lie within the dichotomy threshold 2n·ε·‖H‖_F ≈ 0.16 of
-            // the axis. The PBH diagnosis, on the balanced pair, finds (A, B) stabilisable: the
-            // nearly unreachable mode −0.034 ± 42 749i (σ_min([A − λI, B]) relative 1e-12
-            // balanced) is stable to the balanced accuracy of its computed value (before the
-            // balancing it was reported as not stabilisable, its margin set by ‖A‖_F).
+            // BB01AD 4.4 (rotating axle, n = 421, ‖A‖_F ≈ 6e11; SciPy: known failure). Solved
+            // since the solvers balance the Hamiltonian (`RiccatiSettings::balance`); before,
+            // in its own coordinates, the closed loop's lightly damped modes (−0.016 ± 18 081i)
+            // lay within the dichotomy threshold 2n·ε·‖H‖_F ≈ 0.16 of the axis and it was
+            // refused as not dichotomic. It must now be solved with a certificate that holds.
             let max_re =
                 p.a.eigenvalues()
                     .expect("eigenvalues of A")
@@ -186,20 +184,23 @@ fn carex_collection() {
                 max_re < 0.0,
                 "CAREX 20: A is not Hurwitz (max Re λ = {max_re})"
             );
-            assert!(
-                matches!(r, Err(ControlError::NotDichotomic { distance, threshold, .. }) if distance <= threshold),
-                "CAREX 20: {:?} (the refusal changed: update BENCHMARKS.md)",
-                r.as_ref().err()
-            );
-            row.verdict =
-                "refused: NotDichotomic — closed-loop modes within the rounding threshold of the axis (see note)"
-                    .into();
+            if row.verdict == "FAIL" || row.verdict.starts_with("error") {
+                failures.push(format!("{}: {}", row.id, row.verdict));
+            }
+            if let Ok(sol) = &r {
+                eprintln!("CAREX 20 certificate: {:?}", sol.certificate);
+            }
         } else if k == 11 {
             // BB01AD 2.5 with SciPy's ε = 0: the unique symmetric solution X = [[2, 1], [1, 1]]
             // gives A − GX = [[0, −1], [1, 0]] (eigenvalues ±i): no stabilising solution exists,
-            // and the Hamiltonian has a double eigenvalue pair ±i. Refusing is the right answer.
+            // and the Hamiltonian has a double eigenvalue pair ±i. Refusing is the right answer:
+            // as not dichotomic (the sign iteration fails in the standard coordinates), or, in
+            // the balanced coordinates where it converges, because the X it gives leaves a
+            // closed-loop eigenvalue on the axis to rounding (measured: 1.6e-11 − 1.0i)
             assert!(
-                matches!(r, Err(ControlError::NotDichotomic { .. })),
+                matches!(r, Err(ControlError::NotDichotomic { .. }))
+                    || matches!(r, Err(ControlError::NotStabilising { re, im })
+                        if re.abs() <= 1e-8 * im.abs().max(1.0)),
                 "CAREX 11: {:?}",
                 r.err()
             );

@@ -134,7 +134,8 @@ fn stiff_defective_but_dichotomic_problem_is_solved() {
 /// test applied to indefinite Q, 3 of the 60 at δ = 1e-6 were), and every solution returned is
 /// as accurate as its certificate claims (forward error within 10× the estimate, or √ε/δ).
 ///
-/// Not all are solved: measured 60, 51 and 35 of 60 at δ = 1e-4, 1e-5, 1e-6; the others are
+/// Not all are solved: measured 60, 54 and 40 of 60 at δ = 1e-4, 1e-5, 1e-6 (60, 51 and 35
+/// before the solvers balanced the Hamiltonian); the others are
 /// refused because the sign iteration stagnates above its acceptance level (the sign function's
 /// condition grows like 1/δ²), 1 at 1e-6 as not stabilising, and 4 at 1e-6 by the separation
 /// test (ρ(Z·E) > 1/5: the refinement stopped in its linear phase; in the same family from
@@ -200,11 +201,12 @@ fn nearly_critical_problems_with_indefinite_q_are_solved() {
 /// and the refinement, running linearly, stops with the closed loop 1e-13 … 1e-4 inside the
 /// axis. Q is indefinite, so the rate test does not apply. Before the separation test (this
 /// generator): 23 of 200 rotated and 134 of 3000 rescaled bases accepted, all with
-/// ρ(Z·E) = 0.2500 — the critical value of the scalar analysis. Now 1 is (at most 3 allowed):
-/// its refinement reached the rounding floor (relative residual 2.1e-16) with the closed loop
-/// 7.5e-8 from the axis and ρ = 0.198, the stabilising solution of a problem within rounding of
-/// this one; accepted solutions must sit at that floor with a certificate that holds (measured:
-/// error 6.5e-8 against the exact X, estimate 8.8e-7).
+/// ρ(Z·E) = 0.2500 — the critical value of the scalar analysis. With the separation test 1 was
+/// (at most 3 allowed): its refinement had reached the rounding floor (relative residual
+/// 2.1e-16) with the closed loop 7.5e-8 from the axis and ρ = 0.198, the stabilising solution of
+/// a problem within rounding of this one (error 6.5e-8 against the exact X, estimate 8.8e-7).
+/// Since the solvers balance the Hamiltonian, which undoes the rescalings, none is; accepted
+/// solutions must sit at that floor with a certificate that holds.
 #[test]
 fn carex11_in_rotated_and_rescaled_bases_is_refused() {
     let a0 = m2([[3.0, 1.0], [4.0, 2.0]]);
@@ -260,13 +262,14 @@ fn carex11_in_rotated_and_rescaled_bases_is_refused() {
 /// with ρ = 1 − δ, A = A_cl + BR⁻¹BᵀX·A_cl (then K = R⁻¹BᵀX·A_cl and A − BK = A_cl) and Q from
 /// the equation, so X solves the DARE with its closed loop at |λ| = 1 − δ. δ = 0: critical, no
 /// stabilising solution; before the separation test 58 of 300 were accepted (in another seed's
-/// stream, with ρ(Z·E) up to 2e11). Now 1 is (at most 3 allowed): its refinement reached the
-/// rounding floor (relative residual 7.0e-16) with the closed loop 9.7e-9 ≈ √ε from the circle
-/// and ρ = 0.171 — the stabilising solution of a problem within rounding of the critical one,
-/// which no test on the computed X can tell apart; its certificate holds (error 4.9e-7,
-/// estimate 2.3e-6). For every δ, each solution returned is as accurate as its certificate
-/// claims (forward error within 10× the estimate; measured ratio ≤ 1.3), and at δ = 1e-4 most
-/// are solved (measured 252 of 300; the rest refused by the sign iteration or because R + BᵀXB is not definite).
+/// stream, with ρ(Z·E) up to 2e11). With the separation test 1 was (at most 3 allowed): its
+/// refinement had reached the rounding floor (relative residual 7.0e-16) with the closed loop
+/// 9.7e-9 ≈ √ε from the circle and ρ = 0.171 — the stabilising solution of a problem within
+/// rounding of the critical one, which no test on the computed X can tell apart (error 4.9e-7,
+/// estimate 2.3e-6); since the solvers balance the Hamiltonian, none is. For every δ, each
+/// solution returned is as accurate as its certificate claims (forward error within 10× the
+/// estimate), and at δ = 1e-4 most are solved (measured 253 of 300, 252 before the balancing;
+/// the rest refused by the sign iteration or because R + BᵀXB is not definite).
 #[test]
 fn critical_dares_with_indefinite_q_are_refused_and_their_neighbours_certified() {
     let s = RiccatiSettings {

@@ -292,3 +292,91 @@ fn dare_cross_term_matches_completed_square() {
         .solve(p.b.transpose() * x * &p.a + nm.transpose());
     assert!((&k - &with_n.k).norm_l2() <= tol * k.norm_l2().max(1.0));
 }
+
+/// Graded problems (the state in units that differ by up to 2^±24 ≈ 1e±7): a seeded random
+/// problem (A₀, B₀, Q₀, R) in good units, solved as given (X₀, forward-error estimate f₀), and
+/// the same problem in the state x = S⁻¹x₀, S = diag(2^kᵢ): A = S⁻¹A₀S, B = S⁻¹B₀, Q = SQ₀S,
+/// whose solution is S X₀ S exactly. In those coordinates the closed loop's Schur form has a
+/// backward error ε·‖A − BK‖ that swamps its eigenvalues, and without balancing such problems
+/// were refused as singular (an independent review: 8 of 180 graded DAREs, solved by SciPy).
+/// Balanced internally, every one must be solved, X returned in the caller's coordinates, and
+/// the certificate (of the balanced problem x̃ = T⁻¹x) must hold: with the error measured in the
+/// frame of X₀, ‖S⁻¹(X − SX₀S)S⁻¹‖_F/‖X₀‖_F ≤ 10·(κ²·f + f₀), where κ = max/min of the
+/// diagonal T⁻¹S⁻¹ (the change of frame, exact) and f the certificate's estimate.
+#[test]
+fn graded_problems_are_balanced_and_certified() {
+    let mut seed = 31u64;
+    let mut lcg = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut balanced_count = 0;
+    for discrete in [false, true] {
+        for case in 0..40u64 {
+            let n = 2 + (case as usize % 5);
+            let m = 1 + (case as usize % 2);
+            let p = if discrete {
+                random_dare(n, m, 100 + case)
+            } else {
+                random_care(n, m, 100 + case)
+            };
+            let solve = if discrete { solve_dare } else { solve_care };
+            let s = settings();
+            let sol0 = solve(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, &s)
+                .unwrap_or_else(|e| panic!("{}: {e}", p.id));
+            let sc: Vec<f64> = (0..n)
+                .map(|_| 2f64.powi((24.0 * lcg()).round() as i32))
+                .collect();
+            let a = Mat::from_fn(n, n, |i, j| p.a[(i, j)] * sc[j] / sc[i]);
+            let b = Mat::from_fn(n, m, |i, j| p.b[(i, j)] / sc[i]);
+            let q = Mat::from_fn(n, n, |i, j| p.q[(i, j)] * sc[i] * sc[j]);
+            let sol = solve(a.as_ref(), b.as_ref(), q.as_ref(), p.r.as_ref(), None, &s)
+                .unwrap_or_else(|e| panic!("graded {} ({sc:?}): {e}", p.id));
+            let c = &sol.certificate;
+            assert!(c.relative_residual <= res_bound(n), "graded {}: {c:?}", p.id);
+            let t = c.state_scaling.clone().unwrap_or_else(|| vec![1.0; n]);
+            if c.state_scaling.is_some() {
+                balanced_count += 1;
+            }
+            // the frame change T⁻¹S⁻¹ between the certificate's coordinates and X₀'s
+            let f: Vec<f64> = (0..n).map(|i| 1.0 / (t[i] * sc[i])).collect();
+            let kappa = f.iter().fold(0.0f64, |x, &v| x.max(v))
+                / f.iter().fold(f64::INFINITY, |x, &v| x.min(v));
+            let back = Mat::from_fn(n, n, |i, j| sol.x[(i, j)] / sc[i] / sc[j]);
+            let err = (&back - &sol0.x).norm_l2() / sol0.x.norm_l2();
+            let tol = 10.0
+                * (kappa * kappa * c.forward_error_estimate
+                    + sol0.certificate.forward_error_estimate);
+            assert!(
+                err <= tol,
+                "graded {} (discrete {discrete}): error {err:e} > {tol:e} (κ = {kappa})",
+                p.id
+            );
+            // the gain maps as K = K₀S (u = −K₀x₀ = −K₀Sx); to first order ΔK₀ = M·ΔX₀·C with
+            // M = R⁻¹B₀ᵀ, C = I (CARE) or M = (R + B₀ᵀX₀B₀)⁻¹B₀ᵀ, C = A₀ − B₀K₀ (DARE), so its
+            // relative error is within ‖M‖_F‖C‖_F‖X₀‖_F/‖K₀‖_F times that of X (plus rounding)
+            let k_back = Mat::from_fn(m, n, |i, j| sol.k[(i, j)] / sc[j]);
+            let kerr = (&k_back - &sol0.k).norm_l2() / sol0.k.norm_l2();
+            use faer::linalg::solvers::Solve;
+            let (mm, cl) = if discrete {
+                let w = &p.r + p.b.transpose() * &sol0.x * &p.b;
+                (
+                    w.partial_piv_lu().solve(p.b.transpose()),
+                    &p.a - &p.b * &sol0.k,
+                )
+            } else {
+                (
+                    p.r.partial_piv_lu().solve(p.b.transpose()),
+                    Mat::<f64>::identity(n, n),
+                )
+            };
+            let kfac = mm.norm_l2() * cl.norm_l2() * sol0.x.norm_l2() / sol0.k.norm_l2();
+            let ktol = kfac * (tol + err) + res_bound(n);
+            assert!(kerr <= ktol, "graded {}: gain error {kerr:e} > {ktol:e}", p.id);
+        }
+    }
+    // the grading is wide enough that the balancing is taken on most of them
+    assert!(balanced_count >= 60, "balanced {balanced_count} of 80");
+}

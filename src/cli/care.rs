@@ -60,6 +60,9 @@ struct OutputFile {
     refinement_steps: usize,
     sign_iterations: usize,
     scaling: f64,
+    /// the balanced solve's state scaling T (x̃ = T⁻¹x; the certificate refers to x̃), null
+    /// when T = I
+    state_scaling: Option<Vec<f64>>,
     method: String,
 }
 
@@ -154,6 +157,7 @@ fn run(args: CareArgs, discrete: bool) -> anyhow::Result<ExitCode> {
         refinement_steps: c.refinement_steps,
         sign_iterations: c.sign_iterations,
         scaling: c.scaling,
+        state_scaling: c.state_scaling.clone(),
         method: c.method.clone(),
     };
     let mut text = serde_json::to_string_pretty(&out).context("serialising the solution")?;

@@ -48,6 +48,126 @@ pub fn balance(a: &Mat<f64>) -> Vec<f64> {
     t
 }
 
+/// The state scaling T = diag(t) (powers of two) that balances the Hamiltonian of a Riccati
+/// equation, H = [Ã −G; −Q̃ −Ãᵀ], by a similarity that keeps its structure: D = diag(T, T⁻¹)
+/// gives D⁻¹HD = [T⁻¹ÃT −T⁻¹GT⁻¹; −TQ̃T −(T⁻¹ÃT)ᵀ], the Hamiltonian of the problem in the state
+/// x̃ = T⁻¹x. As SciPy's `solve_continuous_are` (after Benner's symplectic balancing): balance
+/// |H| without the structure (Osborne's iteration as in [`balance`], on a copy scaled in place
+/// as LAPACK's xGEBAL does) to diag(d₁, d₂), then take tᵢ = 2^round((log₂ d₁ᵢ − log₂ d₂ᵢ)/2).
+/// `None` when T = I or when T does not at least halve ‖H‖_F: the balancing is for the
+/// backward-error level ε‖H‖ of the sign iteration and of the closed loop's Schur form, and a
+/// smaller gain is below one bit of it (and costs an n = 17 solve 10 %, measured). The same
+/// scaling serves the DARE (its pencil has the blocks Ã, G, Q̃ with the same structure).
+pub(crate) fn hamiltonian_scaling(
+    at: MatRef<'_, f64>,
+    g: MatRef<'_, f64>,
+    qt: MatRef<'_, f64>,
+) -> Option<Vec<f64>> {
+    let n = at.nrows();
+    let nn = 2 * n;
+    // |H| column-major: [|Ã| |G|; |Q̃| |Ã|ᵀ]
+    let mut h = vec![0.0f64; nn * nn];
+    for j in 0..n {
+        let (top, rest) = h[j * nn..].split_at_mut(n);
+        for (i, x) in top.iter_mut().enumerate() {
+            *x = at[(i, j)].abs();
+        }
+        for (i, x) in rest[..n].iter_mut().enumerate() {
+            *x = qt[(i, j)].abs();
+        }
+        let (top, rest) = h[(j + n) * nn..].split_at_mut(n);
+        for (i, x) in top.iter_mut().enumerate() {
+            *x = g[(i, j)].abs();
+        }
+        for (i, x) in rest[..n].iter_mut().enumerate() {
+            *x = at[(j, i)].abs();
+        }
+    }
+    let norm0: f64 = h.iter().map(|v| v * v).sum::<f64>().sqrt();
+    // off-diagonal column and row sums, kept up to date as rows and columns are scaled
+    let (mut col, mut row) = (vec![0.0f64; nn], vec![0.0f64; nn]);
+    for j in 0..nn {
+        for (i, &v) in h[j * nn..(j + 1) * nn].iter().enumerate() {
+            if i != j {
+                col[j] += v;
+                row[i] += v;
+            }
+        }
+    }
+    // Osborne's iteration with powers of two (the rules of [`balance`]): row i scaled by 1/f and
+    // column i by f, in place (exact)
+    let mut d = vec![1.0f64; nn];
+    for _sweep in 0..100 {
+        let mut done = true;
+        for i in 0..nn {
+            let (c, r) = (col[i], row[i]);
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let mut f = 1.0;
+            let (mut cc, mut rr) = (c, r);
+            while cc < rr / 2.0 {
+                cc *= 2.0;
+                rr /= 2.0;
+                f *= 2.0;
+            }
+            while cc >= rr * 2.0 {
+                cc /= 2.0;
+                rr *= 2.0;
+                f /= 2.0;
+            }
+            if (cc + rr) < 0.95 * (c + r) {
+                d[i] *= f;
+                for j in 0..nn {
+                    if j != i {
+                        let (ci, ri) = (h[j + i * nn], h[i + j * nn]);
+                        // column i (entry j, i) times f: row j's sum; row i (entry i, j) over f:
+                        // column j's sum
+                        row[j] += ci * (f - 1.0);
+                        col[j] += ri * (1.0 / f - 1.0);
+                        h[j + i * nn] = ci * f;
+                        h[i + j * nn] = ri / f;
+                    }
+                }
+                col[i] *= f;
+                row[i] /= f;
+                done = false;
+            }
+        }
+        if done {
+            break;
+        }
+    }
+    let t: Vec<f64> = (0..n)
+        .map(|i| {
+            let e = ((d[i].log2() - d[n + i].log2()) / 2.0).round();
+            // (the balancing's factors are powers of two well inside the exponent range)
+            2f64.powi(e as i32)
+        })
+        .collect();
+    if t.iter().all(|&v| v == 1.0) {
+        return None;
+    }
+    // ‖D⁻¹HD‖_F with D = diag(t, 1/t): entry (i, j) of |H| times s(j)/s(i); h holds |H| times
+    // d(j)/d(i), so entry (i, j) of h times w(i)·w(j)⁻¹ with w = d/s (powers of two: exact)
+    let w: Vec<f64> = (0..nn)
+        .map(|i| d[i] * if i < n { 1.0 / t[i] } else { t[i - n] })
+        .collect();
+    let mut norm2 = 0.0;
+    for j in 0..nn {
+        let wj = 1.0 / w[j];
+        for (&v, &wi) in h[j * nn..(j + 1) * nn].iter().zip(&w) {
+            let x = v * wi * wj;
+            norm2 += x * x;
+        }
+    }
+    if norm2.sqrt() <= 0.5 * norm0 {
+        Some(t)
+    } else {
+        None
+    }
+}
+
 /// The square system matrix [A B; 0 0] of the pair (A, B): what SLICOT's TB01ID balances (the
 /// rows of [A B] and the columns of A; the zero rows leave B's column scaling at 1), and the
 /// generator (times the sample period) of the zero-order-hold discretisation and of Van Loan's

@@ -30,6 +30,11 @@ pub struct RiccatiSettings {
     /// Estimate the condition number and forward error (default true). Costs one real Schur
     /// form of A − BK and 5–9 triangular Lyapunov/Stein solves in its basis.
     pub estimate_condition: bool,
+    /// Solve in the balanced state x̃ = T⁻¹x (default true; T diagonal, powers of two, from the
+    /// Hamiltonian: [`super::balance::hamiltonian_scaling`]). X and K are returned in the
+    /// caller's coordinates (exactly mapped); the certificate is that of the balanced problem
+    /// and names T ([`Certificate::state_scaling`]).
+    pub balance: bool,
 }
 
 impl Default for RiccatiSettings {
@@ -41,6 +46,7 @@ impl Default for RiccatiSettings {
             max_relative_residual: 1e-8,
             require_psd_q: true,
             estimate_condition: true,
+            balance: true,
         }
     }
 }
@@ -77,6 +83,12 @@ pub struct Certificate {
     pub sign_iterations: usize,
     /// Scaling factor s (X = s·X̂; the scaled problem has ‖sG‖_F = ‖Q̃/s‖_F).
     pub scaling: f64,
+    /// The state scaling T = diag(t) of a balanced solve ([`RiccatiSettings::balance`]), or
+    /// `None` (T = I). With T, every other field refers to the balanced problem in x̃ = T⁻¹x
+    /// (Ã = T⁻¹AT, B̃ = T⁻¹B, Q̃ = TQT, Ñ = TN, X̃ = TXT): the relative residual is that of X̃,
+    /// and the forward-error estimate bounds ‖T(X − X₊)T‖_F/‖TXT‖_F. The eigenvalues, the
+    /// boundary distance and the separation ratio do not depend on the coordinates.
+    pub state_scaling: Option<Vec<f64>>,
     /// Method description.
     pub method: String,
 }
@@ -1097,7 +1109,55 @@ pub fn solve_care(
     s: &RiccatiSettings,
 ) -> Result<RiccatiSolution, ControlError> {
     let p = validate(a, b, q, r, n, s)?;
-    care_core(&p, s).map_err(|e| diagnose(&p, e, false))
+    match balanced(&p, s) {
+        None => care_core(&p, s),
+        Some((pb, t)) => care_core(&pb, s).map(|sol| unbalance(sol, t)),
+    }
+    .map_err(|e| diagnose(&p, e, false))
+}
+
+/// The problem in the balanced state x̃ = T⁻¹x ([`super::balance::hamiltonian_scaling`]):
+/// T⁻¹AT, T⁻¹B, TQT, R, TN, validated as a problem of its own; `None` when T = I or balancing
+/// is off. T holds powers of two, so the scaled data, and the solution mapped back
+/// ([`unbalance`]), are exact. Without it a graded problem's closed loop had a Schur form whose
+/// backward error ε·‖T‖ swamped its eigenvalues, and the solve was refused as singular (an
+/// independent review: 8 of 180 graded DAREs, which SciPy solves; SciPy balances by default).
+fn balanced(p: &Reduced, s: &RiccatiSettings) -> Option<(Reduced, Vec<f64>)> {
+    if !s.balance {
+        return None;
+    }
+    let t = super::balance::hamiltonian_scaling(p.at.as_ref(), p.g.as_ref(), p.qt.as_ref())?;
+    let d = &p.d;
+    let (n, m) = (p.n, d.b.ncols());
+    let a = Mat::from_fn(n, n, |i, j| d.a[(i, j)] * t[j] / t[i]);
+    let b = Mat::from_fn(n, m, |i, j| d.b[(i, j)] / t[i]);
+    let q = Mat::from_fn(n, n, |i, j| d.q[(i, j)] * t[i] * t[j]);
+    let nm = d
+        .nt
+        .as_ref()
+        .map(|nt| Mat::from_fn(n, m, |i, j| nt[(j, i)] * t[i]));
+    // (the caller's problem passed validation; should the balanced one not, by rounding in a
+    // tolerance, it is solved as given)
+    let pb = validate(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        d.r.as_ref(),
+        nm.as_ref().map(|x| x.as_ref()),
+        s,
+    );
+    pb.ok().map(|pb| (pb, t))
+}
+
+/// A balanced solution in the caller's coordinates: X = T⁻¹X̃T⁻¹, K = K̃T⁻¹ (exact: T holds
+/// powers of two; the closed loop T(Ã − B̃K̃)T⁻¹ has the same eigenvalues); the certificate
+/// stays that of the balanced problem and records T.
+fn unbalance(mut sol: RiccatiSolution, t: Vec<f64>) -> RiccatiSolution {
+    let (x, k) = (&sol.x, &sol.k);
+    sol.x = Mat::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] / t[i] / t[j]);
+    sol.k = Mat::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / t[j]);
+    sol.certificate.state_scaling = Some(t);
+    sol
 }
 
 /// On failure, prefer a PBH diagnosis (a modelling cause) over a numerical symptom.
@@ -1277,6 +1337,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             refinement_steps: steps,
             sign_iterations: iters,
             scaling: sc,
+            state_scaling: None,
             method: "CARE: Hamiltonian matrix sign function (Newton on J·H, determinant scaling; \
                      Byers 1987, Kenney & Laub 1995; final Newton–Schulz steps at small order) + \
                      Newton–Kleinman refinement (Kleinman 1968), Bartels–Stewart Lyapunov solves"
@@ -1482,7 +1543,11 @@ pub fn solve_dare(
     s: &RiccatiSettings,
 ) -> Result<RiccatiSolution, ControlError> {
     match validate(a, b, q, r, n, s) {
-        Ok(p) => dare_core(&p, s, None).map_err(|e| diagnose(&p, e, true)),
+        Ok(p) => match balanced(&p, s) {
+            None => dare_core(&p, s, None),
+            Some((pb, t)) => dare_core(&pb, s, None).map(|sol| unbalance(sol, t)),
+        }
+        .map_err(|e| diagnose(&p, e, true)),
         Err(ControlError::NotPositiveDefinite {
             matrix: "R",
             min_eigenvalue,
@@ -1736,6 +1801,7 @@ fn dare_core(
             refinement_steps: steps,
             sign_iterations: iters,
             scaling: sc,
+            state_scaling: None,
             method: "DARE: Cayley transform of the symplectic pencil, matrix sign function \
                      (Newton on J·Hc, determinant scaling; Gardiner & Laub 1986; final \
                      Newton–Schulz steps at small order) + Newton/Hewer refinement (Hewer 1971), \

@@ -335,6 +335,7 @@ pub fn certificate_json(c: &crate::control::Certificate) -> serde_json::Value {
         "refinement_steps": c.refinement_steps,
         "sign_iterations": c.sign_iterations,
         "scaling": num(c.scaling),
+        "state_scaling": c.state_scaling,
         "method": c.method,
     })
 }
