@@ -167,7 +167,7 @@ fn carex_collection() {
             Ok(None) => panic!("CAREX {k} not generated"),
             Err(e) => panic!("CAREX {k}: {e}"),
         };
-        let (mut row, r) = run_one(&p, false);
+        let (row, r) = run_one(&p, false);
         if k == 20 {
             // BB01AD 4.4 (rotating axle, n = 421, ‖A‖_F ≈ 6e11; SciPy: known failure). Solved
             // since the solvers balance the Hamiltonian (`RiccatiSettings::balance`); before,
@@ -194,9 +194,10 @@ fn carex_collection() {
             // BB01AD 2.5 with SciPy's ε = 0: the unique symmetric solution X = [[2, 1], [1, 1]]
             // gives A − GX = [[0, −1], [1, 0]] (eigenvalues ±i): no stabilising solution exists,
             // and the Hamiltonian has a double eigenvalue pair ±i. Refusing is the right answer:
-            // as not dichotomic (the sign iteration fails in the standard coordinates), or, in
-            // the balanced coordinates where it converges, because the X it gives leaves a
-            // closed-loop eigenvalue on the axis to rounding (measured: 1.6e-11 − 1.0i)
+            // as not dichotomic (the sign iteration fails in the standard coordinates), or,
+            // should the solver's balancing apply, because the X it gives leaves a closed-loop
+            // eigenvalue on the axis to rounding (measured with a balancing taken whenever
+            // T ≠ I, where the sign iteration converged: 1.6e-11 − 1.0i)
             assert!(
                 matches!(r, Err(ControlError::NotDichotomic { .. }))
                     || matches!(r, Err(ControlError::NotStabilising { re, im })

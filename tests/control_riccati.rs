@@ -294,8 +294,9 @@ fn dare_cross_term_matches_completed_square() {
 }
 
 /// Graded problems (the state in units that differ by up to 2^±24 ≈ 1e±7): a seeded random
-/// problem (A₀, B₀, Q₀, R) in good units, solved as given (X₀, forward-error estimate f₀), and
+/// problem (A₀, B₀, Q₀, R, and in every third case a cross term N₀) in good units, solved as given (X₀, forward-error estimate f₀), and
 /// the same problem in the state x = S⁻¹x₀, S = diag(2^kᵢ): A = S⁻¹A₀S, B = S⁻¹B₀, Q = SQ₀S,
+/// N = SN₀,
 /// whose solution is S X₀ S exactly. In those coordinates the closed loop's Schur form has a
 /// backward error ε·‖A − BK‖ that swamps its eigenvalues, and without balancing such problems
 /// were refused as singular (an independent review: 8 of 180 graded DAREs, solved by SciPy).
@@ -324,18 +325,50 @@ fn graded_problems_are_balanced_and_certified() {
             };
             let solve = if discrete { solve_dare } else { solve_care };
             let s = settings();
-            let sol0 = solve(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None, &s)
-                .unwrap_or_else(|e| panic!("{}: {e}", p.id));
+            // a cross term in every third case: N₀ with Q₀ + N₀R⁻¹N₀ᵀ (so Q̃ = Q₀ ⪰ 0)
+            let n0 = (case % 3 == 0).then(|| Mat::<f64>::from_fn(n, m, |_, _| 0.3 * lcg()));
+            let q0 = match &n0 {
+                None => p.q.clone(),
+                Some(nm) => {
+                    use faer::linalg::solvers::Solve;
+                    let q = &p.q + nm * p.r.partial_piv_lu().solve(nm.transpose());
+                    Mat::from_fn(n, n, |i, j| 0.5 * (q[(i, j)] + q[(j, i)]))
+                }
+            };
+            let sol0 = solve(
+                p.a.as_ref(),
+                p.b.as_ref(),
+                q0.as_ref(),
+                p.r.as_ref(),
+                n0.as_ref().map(|x| x.as_ref()),
+                &s,
+            )
+            .unwrap_or_else(|e| panic!("{}: {e}", p.id));
             let sc: Vec<f64> = (0..n)
                 .map(|_| 2f64.powi((24.0 * lcg()).round() as i32))
                 .collect();
             let a = Mat::from_fn(n, n, |i, j| p.a[(i, j)] * sc[j] / sc[i]);
             let b = Mat::from_fn(n, m, |i, j| p.b[(i, j)] / sc[i]);
-            let q = Mat::from_fn(n, n, |i, j| p.q[(i, j)] * sc[i] * sc[j]);
-            let sol = solve(a.as_ref(), b.as_ref(), q.as_ref(), p.r.as_ref(), None, &s)
-                .unwrap_or_else(|e| panic!("graded {} ({sc:?}): {e}", p.id));
+            let q = Mat::from_fn(n, n, |i, j| q0[(i, j)] * sc[i] * sc[j]);
+            // x₀ᵀN₀u = xᵀ(SN₀)u
+            let ng = n0
+                .as_ref()
+                .map(|nm| Mat::from_fn(n, m, |i, j| nm[(i, j)] * sc[i]));
+            let sol = solve(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                p.r.as_ref(),
+                ng.as_ref().map(|x| x.as_ref()),
+                &s,
+            )
+            .unwrap_or_else(|e| panic!("graded {} ({sc:?}): {e}", p.id));
             let c = &sol.certificate;
-            assert!(c.relative_residual <= res_bound(n), "graded {}: {c:?}", p.id);
+            assert!(
+                c.relative_residual <= res_bound(n),
+                "graded {}: {c:?}",
+                p.id
+            );
             let t = c.state_scaling.clone().unwrap_or_else(|| vec![1.0; n]);
             if c.state_scaling.is_some() {
                 balanced_count += 1;
@@ -374,7 +407,11 @@ fn graded_problems_are_balanced_and_certified() {
             };
             let kfac = mm.norm_l2() * cl.norm_l2() * sol0.x.norm_l2() / sol0.k.norm_l2();
             let ktol = kfac * (tol + err) + res_bound(n);
-            assert!(kerr <= ktol, "graded {}: gain error {kerr:e} > {ktol:e}", p.id);
+            assert!(
+                kerr <= ktol,
+                "graded {}: gain error {kerr:e} > {ktol:e}",
+                p.id
+            );
         }
     }
     // the grading is wide enough that the balancing is taken on most of them

@@ -30,8 +30,17 @@
 //!
 //! 1. **Validation**: shapes, finiteness, symmetry of Q and R (‖M − Mᵀ‖_F ≤ 100·n·ε·‖M‖_F), R ≻ 0
 //!    (Cholesky), Q̃ ⪰ 0 with λ_min(Q̃) ≥ −n·ε·max(‖Q‖_F, ‖NR⁻¹Nᵀ‖_F).
-//! 2. **Scaling**: X = s·X̂ with s = √(‖Q̃‖_F/‖G‖_F), so the scaled Hamiltonian has
-//!    ‖sG‖_F = ‖Q̃/s‖_F (Petkov, Christov & Konstantinov 1991; SLICOT SB02MD's scaling option).
+//! 2. **Balancing and scaling**: the state is balanced, x = T x̃ with T diagonal (powers of two),
+//!    by the structure-preserving similarity diag(T, T⁻¹) of the Hamiltonian (as SciPy's
+//!    solvers, after Benner's symplectic balancing; `balance::hamiltonian_scaling`), when it at
+//!    least halves ‖H‖_F (`RiccatiSettings::balance`, default on). X and K are returned in the
+//!    caller's coordinates, mapped exactly; the certificate is that of the balanced problem and
+//!    names T (`Certificate::state_scaling`). In graded coordinates the closed loop's Schur form
+//!    has a backward error ε·‖A − BK‖ that swamps its eigenvalues: without the balancing such
+//!    problems were refused as singular (review: 8 of 180 graded DAREs, which SciPy solves), and
+//!    CAREX 20 as not dichotomic. Then X = s·X̂ with s = √(‖Q̃‖_F/‖G‖_F), so the scaled
+//!    Hamiltonian has ‖sG‖_F = ‖Q̃/s‖_F (Petkov, Christov & Konstantinov 1991; SLICOT SB02MD's
+//!    scaling option).
 //! 3. **Stable invariant subspace without eigenvalue reordering**: the matrix sign function
 //!    (Roberts 1971; Denman & Beavers 1976) by Newton's iteration with determinant scaling
 //!    (Byers 1987; Kenney & Laub 1995, "The matrix sign function", IEEE TAC 40(8)), carried out on
@@ -39,7 +48,8 @@
 //!    For J·H of order ≤ 64 the last steps, once the relative change is below 10⁻² and
 //!    ‖I − S²‖_F ≤ 1/4 is verified, are inverse-free Newton–Schulz steps S ← S(3I − S²)/2
 //!    (Kenney & Laub 1991; Higham, *Functions of Matrices*, 2008, §5.3): two products instead of
-//!    an inversion.
+//!    an inversion. The iteration stops after an unscaled step whose predicted relative error,
+//!    c·‖ΔW‖_F² from its quadratic convergence (c = ½ Newton, 3/2 Newton–Schulz), is below ε/2.
 //!    For the DARE, the symplectic pencil (L, M) = ([Ã 0; −Q̃ I], [I G; 0 Ãᵀ]) is mapped by the
 //!    Cayley transform H_c = (L + M)⁻¹(L − M), which sends the unit disc to the left half plane
 //!    (Gardiner & Laub 1986, "A generalization of the matrix-sign-function solution for algebraic
@@ -169,7 +179,15 @@
 //! beside −1e6: κ_H is infinite for a defective eigenvalue and the cap is set by the fast
 //! mode), now a test in `tests/control_critical.rs`.
 //! Stopping the sign iteration one step early on quadratic convergence (one inversion less, but
-//! CAREX 17 lost 1.2 digits).
+//! CAREX 17 lost 1.2 digits) — a rule on the relative change; the rule now used predicts the
+//! error from ‖ΔW‖_F and stops only below ε/2 (CAREX 17: −1.6 → −1.8 digits without the
+//! balancing, −1.6 with it; a known failure, κ ≈ 1e19).
+//! Also tried in the seventh session and not kept (each measured by interleaved runs, no
+//! gain beyond ±1 %): the LDLᵀ inverse's substitutions four columns of L at a time (slower:
+//! 10.8 → 12.5 µs per inverse at order 34), compiling it for AVX-512, the whole crate for
+//! x86-64-v3 (−3.5 %, not worth a non-portable binary), one logarithm per determinant instead
+//! of one per pivot, the symmetric Lyapunov solve in axpy form, and Newton–Schulz from a
+//! relative change of 10⁻¹.
 //!
 //! ## FAQ — which modelling mistake each error usually means
 //!

@@ -1132,10 +1132,9 @@ fn balanced(p: &Reduced, s: &RiccatiSettings) -> Option<(Reduced, Vec<f64>)> {
     let a = Mat::from_fn(n, n, |i, j| d.a[(i, j)] * t[j] / t[i]);
     let b = Mat::from_fn(n, m, |i, j| d.b[(i, j)] / t[i]);
     let q = Mat::from_fn(n, n, |i, j| d.q[(i, j)] * t[i] * t[j]);
-    let nm = d
-        .nt
-        .as_ref()
-        .map(|nt| Mat::from_fn(n, m, |i, j| nt[(j, i)] * t[i]));
+    let nm =
+        d.nt.as_ref()
+            .map(|nt| Mat::from_fn(n, m, |i, j| nt[(j, i)] * t[i]));
     // (the caller's problem passed validation; should the balanced one not, by rounding in a
     // tolerance, it is solved as given)
     let pb = validate(
