@@ -417,3 +417,35 @@ fn graded_problems_are_balanced_and_certified() {
     // the grading is wide enough that the balancing is taken on most of them
     assert!(balanced_count >= 60, "balanced {balanced_count} of 80");
 }
+
+/// A problem graded by about 1e±12 (an independent review's case, whose Hamiltonian spans
+/// 1e-25…4e11) on which the balancing's first version never returned: its running row and
+/// column sums lost whole terms to rounding and cancelled to a negative value. Solved now (SciPy
+/// solves it; the unbalanced solver did too), with a certificate at rounding level.
+#[test]
+fn strongly_graded_problem_is_balanced_and_solved() {
+    let a = mat(&[
+        &[0.4759019104786361, 1.616220503625791e-09],
+        &[-37477335.19680182, -1.252572865225043],
+    ]);
+    let b = mat(&[&[1002.7046839823049], &[372025530358.37054]]);
+    let q = mat(&[
+        &[5.2977069482491405e-08, -1.1173789876886753e-16],
+        &[-1.1173789876886753e-16, 2.772420986159299e-25],
+    ]);
+    let r = mat(&[&[1.0018626771582415]]);
+    let sol = solve_care(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        None,
+        &settings(),
+    )
+    .expect("solved");
+    let c = &sol.certificate;
+    assert!(c.state_scaling.is_some(), "{c:?}");
+    assert!(c.relative_residual <= res_bound(2), "{c:?}");
+    // A − BK stable
+    assert!(sol.closed_loop_eigenvalues.iter().all(|z| z.0 < 0.0));
+}

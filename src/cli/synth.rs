@@ -94,6 +94,17 @@ pub fn summary(s: &crate::synth::Synthesis) -> String {
         c.forward_error_estimate,
         c.imaginary_axis_distance
     );
+    // the certificate's coordinates: x = T x̃ with T = diag(2^k), k in a range
+    let range = |t: &Option<Vec<f64>>| match t {
+        Some(t) if !t.is_empty() => {
+            let k = |v: &f64| v.log2().round() as i32;
+            let lo = t.iter().map(k).min().unwrap_or(0);
+            let hi = t.iter().map(k).max().unwrap_or(0);
+            format!("x = T x̃, T = diag(2^k), k in {lo}…{hi}")
+        }
+        _ => "the model's states".to_string(),
+    };
+    o += &format!("  certified in {}\n", range(&c.state_scaling));
     if let Some(d) = &s.sampled {
         let c = &d.solution.certificate;
         o += &format!(
@@ -103,6 +114,7 @@ pub fn summary(s: &crate::synth::Synthesis) -> String {
             c.condition_estimate,
             d.solution.closed_loop_eigenvalues.iter().map(|&(a, b)| (a * a + b * b).sqrt()).fold(0.0, f64::max)
         );
+        o += &format!("  DARE certified in {}\n", range(&c.state_scaling));
     }
     o += "  closed-loop poles (continuous):\n";
     for &(re, im) in s.care.closed_loop_eigenvalues.iter().filter(|p| p.1 >= 0.0) {

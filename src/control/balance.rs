@@ -53,7 +53,8 @@ pub fn balance(a: &Mat<f64>) -> Vec<f64> {
 /// gives D⁻¹HD = [T⁻¹ÃT −T⁻¹GT⁻¹; −TQ̃T −(T⁻¹ÃT)ᵀ], the Hamiltonian of the problem in the state
 /// x̃ = T⁻¹x. As SciPy's `solve_continuous_are` (after Benner's symplectic balancing): balance
 /// |H| without the structure (Osborne's iteration as in [`balance`], on a copy scaled in place
-/// as LAPACK's xGEBAL does) to diag(d₁, d₂), then take tᵢ = 2^round((log₂ d₁ᵢ − log₂ d₂ᵢ)/2).
+/// as LAPACK's xGEBAL does) to diag(d₁, d₂), then take tᵢ = 2^round((log₂ d₁ᵢ − log₂ d₂ᵢ)/2)
+/// (halves to even, as NumPy's `round`).
 /// `None` when T = I or when T does not at least halve ‖H‖_F: the balancing is for the
 /// backward-error level ε‖H‖ of the sign iteration and of the closed loop's Schur form, and a
 /// smaller gain is below one bit of it (and costs an n = 17 solve 10 %, measured). The same
@@ -84,34 +85,36 @@ pub(crate) fn hamiltonian_scaling(
         }
     }
     let norm0: f64 = h.iter().map(|v| v * v).sum::<f64>().sqrt();
-    // off-diagonal column and row sums, kept up to date as rows and columns are scaled
-    let (mut col, mut row) = (vec![0.0f64; nn], vec![0.0f64; nn]);
-    for j in 0..nn {
-        for (i, &v) in h[j * nn..(j + 1) * nn].iter().enumerate() {
-            if i != j {
-                col[j] += v;
-                row[i] += v;
-            }
-        }
-    }
     // Osborne's iteration with powers of two (the rules of [`balance`]): row i scaled by 1/f and
-    // column i by f, in place (exact)
+    // column i by f, in place (exact). The off-diagonal column and row sums are recomputed from
+    // the scaled matrix at each step, as xGEBAL does: updating them by differences lost whole
+    // terms to rounding once f passed 2^53, and a sum that cancelled to a negative value never
+    // left the loops below (an independent review: hangs on problems graded by 1e±12). The
+    // factors stay within 2^±FACTOR_EXP, so nothing overflows.
+    const FACTOR_EXP: i32 = 400;
+    let (lo, hi) = (2f64.powi(-FACTOR_EXP), 2f64.powi(FACTOR_EXP));
     let mut d = vec![1.0f64; nn];
     for _sweep in 0..100 {
         let mut done = true;
         for i in 0..nn {
-            let (c, r) = (col[i], row[i]);
-            if c == 0.0 || r == 0.0 {
+            let c: f64 = h[i * nn..(i + 1) * nn]
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, v)| v)
+                .sum();
+            let r: f64 = (0..nn).filter(|&j| j != i).map(|j| h[i + j * nn]).sum();
+            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) {
                 continue;
             }
             let mut f = 1.0;
             let (mut cc, mut rr) = (c, r);
-            while cc < rr / 2.0 {
+            while cc < rr / 2.0 && d[i] * f < hi {
                 cc *= 2.0;
                 rr /= 2.0;
                 f *= 2.0;
             }
-            while cc >= rr * 2.0 {
+            while cc >= rr * 2.0 && d[i] * f > lo {
                 cc /= 2.0;
                 rr *= 2.0;
                 f /= 2.0;
@@ -120,17 +123,10 @@ pub(crate) fn hamiltonian_scaling(
                 d[i] *= f;
                 for j in 0..nn {
                     if j != i {
-                        let (ci, ri) = (h[j + i * nn], h[i + j * nn]);
-                        // column i (entry j, i) times f: row j's sum; row i (entry i, j) over f:
-                        // column j's sum
-                        row[j] += ci * (f - 1.0);
-                        col[j] += ri * (1.0 / f - 1.0);
-                        h[j + i * nn] = ci * f;
-                        h[i + j * nn] = ri / f;
+                        h[j + i * nn] *= f;
+                        h[i + j * nn] /= f;
                     }
                 }
-                col[i] *= f;
-                row[i] /= f;
                 done = false;
             }
         }
@@ -140,7 +136,7 @@ pub(crate) fn hamiltonian_scaling(
     }
     let t: Vec<f64> = (0..n)
         .map(|i| {
-            let e = ((d[i].log2() - d[n + i].log2()) / 2.0).round();
+            let e = ((d[i].log2() - d[n + i].log2()) / 2.0).round_ties_even();
             // (the balancing's factors are powers of two well inside the exponent range)
             2f64.powi(e as i32)
         })

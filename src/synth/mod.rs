@@ -303,11 +303,19 @@ fn right_scale(n: &Mat<f64>, t: &[f64]) -> Mat<f64> {
     Mat::from_fn(n.nrows(), n.ncols(), |i, j| n[(i, j)] * t[i])
 }
 /// Map a solution of the balanced problem back: X = T⁻¹X̃T⁻¹, K = K̃T⁻¹ (eigenvalues unchanged).
+/// The certificate refers to the coordinates the solver certified: this balancing's x = T x̂
+/// composed with the solver's own x̂ = T′x̃ (`Certificate::state_scaling`), so the gain file
+/// records x = (T T′) x̃ against the model's states.
 fn unscale(s: &mut crate::control::RiccatiSolution, t: &[f64]) {
     let x = &s.x;
     s.x = Mat::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] / (t[i] * t[j]));
     let k = &s.k;
     s.k = Mat::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / t[j]);
+    let total = match &s.certificate.state_scaling {
+        Some(inner) => t.iter().zip(inner).map(|(a, b)| a * b).collect(),
+        None => t.to_vec(),
+    };
+    s.certificate.state_scaling = Some(total);
 }
 
 fn symmetrise(m: &Mat<f64>) -> Mat<f64> {
