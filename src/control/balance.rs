@@ -57,7 +57,7 @@ pub fn balance(a: &Mat<f64>) -> Vec<f64> {
 /// (halves to even, as NumPy's `round`).
 /// `None` when T = I or when T does not at least halve ‖H‖_F: the balancing is for the
 /// backward-error level ε‖H‖ of the sign iteration and of the closed loop's Schur form, and a
-/// smaller gain is below one bit of it (and costs an n = 17 solve 10 %, measured). The same
+/// smaller gain is below one bit of it. (The test itself costs an n = 17 solve about 4 µs.) The same
 /// scaling serves the DARE (its pencil has the blocks Ã, G, Q̃ with the same structure).
 pub(crate) fn hamiltonian_scaling(
     at: MatRef<'_, f64>,

@@ -605,7 +605,7 @@ fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Vec<f64>, usize
 }
 
 /// Stopping rule of the sign iteration from its quadratic convergence: stop after an unscaled
-/// step whose predicted relative error is below ε. With S_k = S + E (E commutes with S = sign H,
+/// step whose predicted relative error is below ε/2. With S_k = S + E (E commutes with S = sign H,
 /// as every iterate is a rational function of H in exact arithmetic): Newton gives
 /// S_{k+1} − S = ½S_k⁻¹E², Newton–Schulz S_{k+1} − S = −(3SE² + E³)/2 (Higham, *Functions of
 /// Matrices*, §5.3 and eq. 5.44 for the Newton test), so ‖S_{k+1} − S‖_F ≤ c·‖S‖₂·‖E‖_F²
