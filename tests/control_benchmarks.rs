@@ -196,12 +196,15 @@ fn carex_collection() {
             // and the Hamiltonian has a double eigenvalue pair ±i. Refusing is the right answer:
             // as not dichotomic (the sign iteration fails in the standard coordinates), or,
             // should the solver's balancing apply, because the X it gives leaves a closed-loop
-            // eigenvalue on the axis to rounding (measured with a balancing taken whenever
-            // T ≠ I, where the sign iteration converged: 1.6e-11 − 1.0i)
+            // eigenvalue on the axis to the accuracy of such an X (measured with a balancing
+            // taken whenever T ≠ I, where the sign iteration converged: 1.6e-11 − 1.0i). On a
+            // critical problem Newton's refinement converges only linearly and X is accurate
+            // to about √ε (Guo & Lancaster 1998), so its closed loop lies within √ε·|λ| of the
+            // axis
             assert!(
                 matches!(r, Err(ControlError::NotDichotomic { .. }))
                     || matches!(r, Err(ControlError::NotStabilising { re, im })
-                        if re.abs() <= 1e-8 * im.abs().max(1.0)),
+                        if re.abs() <= f64::EPSILON.sqrt() * im.abs().max(1.0)),
                 "CAREX 11: {:?}",
                 r.err()
             );

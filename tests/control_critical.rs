@@ -9,6 +9,7 @@
 //! way (a κ_H(λ) accuracy margin refused the stiff problem; the rate test without Q̃ ⪰ 0 refused
 //! solvable nearly-critical problems with indefinite Q).
 mod control_common;
+use control_common::lcg;
 use faer::linalg::solvers::DenseSolveCore;
 use faer::Mat;
 use skyhook::control::lyapunov::{dlyap, lyap};
@@ -29,13 +30,6 @@ fn refused(r: &Result<RiccatiSolution, ControlError>) -> bool {
             | Err(ControlError::NotStabilising { .. })
             | Err(ControlError::NotSeparated { .. })
     )
-}
-
-fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
 }
 
 /// Undamped modes made unobservable by Q = 0: a skew-symmetric A (eigenvalues ±iθ, CARE) or a
@@ -144,12 +138,7 @@ fn stiff_defective_but_dichotomic_problem_is_solved() {
 #[test]
 fn nearly_critical_problems_with_indefinite_q_are_solved() {
     let mut seed = 2024u64;
-    let mut rnd = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+    let mut rnd = || lcg(&mut seed);
     let s = RiccatiSettings {
         require_psd_q: false,
         ..Default::default()

@@ -307,12 +307,7 @@ fn dare_cross_term_matches_completed_square() {
 #[test]
 fn graded_problems_are_balanced_and_certified() {
     let mut seed = 31u64;
-    let mut lcg = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+    let mut rnd = || lcg(&mut seed);
     let mut balanced_count = 0;
     for discrete in [false, true] {
         for case in 0..40u64 {
@@ -326,7 +321,7 @@ fn graded_problems_are_balanced_and_certified() {
             let solve = if discrete { solve_dare } else { solve_care };
             let s = settings();
             // a cross term in every third case: N₀ with Q₀ + N₀R⁻¹N₀ᵀ (so Q̃ = Q₀ ⪰ 0)
-            let n0 = (case % 3 == 0).then(|| Mat::<f64>::from_fn(n, m, |_, _| 0.3 * lcg()));
+            let n0 = (case % 3 == 0).then(|| Mat::<f64>::from_fn(n, m, |_, _| 0.3 * rnd()));
             let q0 = match &n0 {
                 None => p.q.clone(),
                 Some(nm) => {
@@ -345,7 +340,7 @@ fn graded_problems_are_balanced_and_certified() {
             )
             .unwrap_or_else(|e| panic!("{}: {e}", p.id));
             let sc: Vec<f64> = (0..n)
-                .map(|_| 2f64.powi((24.0 * lcg()).round() as i32))
+                .map(|_| 2f64.powi((24.0 * rnd()).round() as i32))
                 .collect();
             let a = Mat::from_fn(n, n, |i, j| p.a[(i, j)] * sc[j] / sc[i]);
             let b = Mat::from_fn(n, m, |i, j| p.b[(i, j)] / sc[i]);

@@ -10,34 +10,58 @@ use faer::{Mat, MatRef};
 /// and the PBH diagnosis of a failed solve runs on the balanced pair (`riccati`).
 pub fn balance(a: &Mat<f64>) -> Vec<f64> {
     let n = a.nrows();
-    let mut t = vec![1.0f64; n];
+    let mut h: Vec<f64> = (0..n)
+        .flat_map(|j| (0..n).map(move |i| (i, j)))
+        .map(|(i, j)| a[(i, j)].abs())
+        .collect();
+    osborne(&mut h, n)
+}
+
+/// Osborne's iteration with powers of two on |M| (column-major n×n in `h`, scaled in place to
+/// D⁻¹|M|D; returns d, D = diag(d)): for each i in turn, the off-diagonal sums c of column i and
+/// r of row i, recomputed from the scaled matrix at each step as xGEBAL does, are brought within
+/// a factor 2 of each other by f = 2^k when that lowers c + r below 0.95 of its value (row i
+/// over f, column i times f: exact). Updating the sums by differences instead lost whole terms to
+/// rounding once f passed 2^53, and a sum that cancelled to a negative value never left the
+/// loops (an independent review: hangs on problems graded by 1e±12); the factors stay within
+/// 2^±FACTOR_EXP, so nothing overflows.
+fn osborne(h: &mut [f64], n: usize) -> Vec<f64> {
+    const FACTOR_EXP: i32 = 400;
+    let (lo, hi) = (2f64.powi(-FACTOR_EXP), 2f64.powi(FACTOR_EXP));
+    let mut d = vec![1.0f64; n];
     for _sweep in 0..100 {
         let mut done = true;
         for i in 0..n {
-            let (mut c, mut r) = (0.0, 0.0);
-            for j in 0..n {
-                if j != i {
-                    c += (a[(j, i)] * t[i] / t[j]).abs();
-                    r += (a[(i, j)] * t[j] / t[i]).abs();
-                }
-            }
-            if c == 0.0 || r == 0.0 {
+            let c: f64 = h[i * n..(i + 1) * n]
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, v)| v)
+                .sum();
+            let r: f64 = (0..n).filter(|&j| j != i).map(|j| h[i + j * n]).sum();
+            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) {
                 continue;
             }
             let mut f = 1.0;
             let (mut cc, mut rr) = (c, r);
-            while cc < rr / 2.0 {
+            while cc < rr / 2.0 && d[i] * f < hi {
                 cc *= 2.0;
                 rr /= 2.0;
                 f *= 2.0;
             }
-            while cc >= rr * 2.0 {
+            while cc >= rr * 2.0 && d[i] * f > lo {
                 cc /= 2.0;
                 rr *= 2.0;
                 f /= 2.0;
             }
             if (cc + rr) < 0.95 * (c + r) {
-                t[i] *= f;
+                d[i] *= f;
+                for j in 0..n {
+                    if j != i {
+                        h[j + i * n] *= f;
+                        h[i + j * n] /= f;
+                    }
+                }
                 done = false;
             }
         }
@@ -45,15 +69,14 @@ pub fn balance(a: &Mat<f64>) -> Vec<f64> {
             break;
         }
     }
-    t
+    d
 }
 
 /// The state scaling T = diag(t) (powers of two) that balances the Hamiltonian of a Riccati
 /// equation, H = [Ã −G; −Q̃ −Ãᵀ], by a similarity that keeps its structure: D = diag(T, T⁻¹)
 /// gives D⁻¹HD = [T⁻¹ÃT −T⁻¹GT⁻¹; −TQ̃T −(T⁻¹ÃT)ᵀ], the Hamiltonian of the problem in the state
 /// x̃ = T⁻¹x. As SciPy's `solve_continuous_are` (after Benner's symplectic balancing): balance
-/// |H| without the structure (Osborne's iteration as in [`balance`], on a copy scaled in place
-/// as LAPACK's xGEBAL does) to diag(d₁, d₂), then take tᵢ = 2^round((log₂ d₁ᵢ − log₂ d₂ᵢ)/2)
+/// |H| without the structure ([`osborne`]) to diag(d₁, d₂), then take tᵢ = 2^round((log₂ d₁ᵢ − log₂ d₂ᵢ)/2)
 /// (halves to even, as NumPy's `round`).
 /// `None` when T = I or when T does not at least halve ‖H‖_F: the balancing is for the
 /// backward-error level ε‖H‖ of the sign iteration and of the closed loop's Schur form, and a
@@ -85,55 +108,7 @@ pub(crate) fn hamiltonian_scaling(
         }
     }
     let norm0: f64 = h.iter().map(|v| v * v).sum::<f64>().sqrt();
-    // Osborne's iteration with powers of two (the rules of [`balance`]): row i scaled by 1/f and
-    // column i by f, in place (exact). The off-diagonal column and row sums are recomputed from
-    // the scaled matrix at each step, as xGEBAL does: updating them by differences lost whole
-    // terms to rounding once f passed 2^53, and a sum that cancelled to a negative value never
-    // left the loops below (an independent review: hangs on problems graded by 1e±12). The
-    // factors stay within 2^±FACTOR_EXP, so nothing overflows.
-    const FACTOR_EXP: i32 = 400;
-    let (lo, hi) = (2f64.powi(-FACTOR_EXP), 2f64.powi(FACTOR_EXP));
-    let mut d = vec![1.0f64; nn];
-    for _sweep in 0..100 {
-        let mut done = true;
-        for i in 0..nn {
-            let c: f64 = h[i * nn..(i + 1) * nn]
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != i)
-                .map(|(_, v)| v)
-                .sum();
-            let r: f64 = (0..nn).filter(|&j| j != i).map(|j| h[i + j * nn]).sum();
-            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) {
-                continue;
-            }
-            let mut f = 1.0;
-            let (mut cc, mut rr) = (c, r);
-            while cc < rr / 2.0 && d[i] * f < hi {
-                cc *= 2.0;
-                rr /= 2.0;
-                f *= 2.0;
-            }
-            while cc >= rr * 2.0 && d[i] * f > lo {
-                cc /= 2.0;
-                rr *= 2.0;
-                f /= 2.0;
-            }
-            if (cc + rr) < 0.95 * (c + r) {
-                d[i] *= f;
-                for j in 0..nn {
-                    if j != i {
-                        h[j + i * nn] *= f;
-                        h[i + j * nn] /= f;
-                    }
-                }
-                done = false;
-            }
-        }
-        if done {
-            break;
-        }
-    }
+    let d = osborne(&mut h, nn);
     let t: Vec<f64> = (0..n)
         .map(|i| {
             let e = ((d[i].log2() - d[n + i].log2()) / 2.0).round_ties_even();
@@ -162,6 +137,38 @@ pub(crate) fn hamiltonian_scaling(
     } else {
         None
     }
+}
+
+/// T⁻¹AT for T = diag(t) (exact for powers of two).
+pub(crate) fn similar(a: MatRef<'_, f64>, t: &[f64]) -> Mat<f64> {
+    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] * t[j] / t[i])
+}
+
+/// T⁻¹B.
+pub(crate) fn left(b: MatRef<'_, f64>, t: &[f64]) -> Mat<f64> {
+    Mat::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / t[i])
+}
+
+/// TQT.
+pub(crate) fn congruent(q: MatRef<'_, f64>, t: &[f64]) -> Mat<f64> {
+    Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] * t[i] * t[j])
+}
+
+/// TN.
+pub(crate) fn right_scale(n: MatRef<'_, f64>, t: &[f64]) -> Mat<f64> {
+    Mat::from_fn(n.nrows(), n.ncols(), |i, j| n[(i, j)] * t[i])
+}
+
+/// A Riccati solution of the problem in x̃ = T⁻¹x back in x: X = T⁻¹X̃T⁻¹, K = K̃T⁻¹.
+pub(crate) fn unscale_solution(
+    x: MatRef<'_, f64>,
+    k: MatRef<'_, f64>,
+    t: &[f64],
+) -> (Mat<f64>, Mat<f64>) {
+    (
+        Mat::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] / t[i] / t[j]),
+        Mat::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / t[j]),
+    )
 }
 
 /// The square system matrix [A B; 0 0] of the pair (A, B): what SLICOT's TB01ID balances (the

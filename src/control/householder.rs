@@ -157,12 +157,7 @@ mod tests {
     use super::*;
     use faer::Mat;
 
-    fn lcg(s: &mut u64) -> f64 {
-        *s = s
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((*s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
+    use crate::control::test_lcg as lcg;
 
     /// Against the normal-equation optimality condition Aᵀ(AX − B) = 0, to the backward-error
     /// bound of Householder least squares (Higham, ASNA Thm 20.3): ‖Aᵀ(AX − B)‖_F ≤

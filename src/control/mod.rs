@@ -211,6 +211,16 @@
 //! [`kalman`] (filter gain by the dual CARE), [`discretize`] (ZOH and sampled-LQR weights),
 //! [`benchmarks`] (CAREX/DAREX generators and seeded random systems).
 
+/// The seeded generator of the control modules' unit tests: a 64-bit LCG (Knuth's MMIX
+/// constants), uniform in [−1, 1).
+#[cfg(test)]
+pub(crate) fn test_lcg(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6_364_136_223_846_793_005)
+        .wrapping_add(1_442_695_040_888_963_407);
+    ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+}
+
 pub mod balance;
 pub mod benchmarks;
 pub mod covariance;

@@ -1127,14 +1127,14 @@ fn balanced(p: &Reduced, s: &RiccatiSettings) -> Option<(Reduced, Vec<f64>)> {
         return None;
     }
     let t = super::balance::hamiltonian_scaling(p.at.as_ref(), p.g.as_ref(), p.qt.as_ref())?;
+    use super::balance::{congruent, left, right_scale, similar};
     let d = &p.d;
-    let (n, m) = (p.n, d.b.ncols());
-    let a = Mat::from_fn(n, n, |i, j| d.a[(i, j)] * t[j] / t[i]);
-    let b = Mat::from_fn(n, m, |i, j| d.b[(i, j)] / t[i]);
-    let q = Mat::from_fn(n, n, |i, j| d.q[(i, j)] * t[i] * t[j]);
-    let nm =
-        d.nt.as_ref()
-            .map(|nt| Mat::from_fn(n, m, |i, j| nt[(j, i)] * t[i]));
+    let (a, b, q) = (
+        similar(d.a.as_ref(), &t),
+        left(d.b.as_ref(), &t),
+        congruent(d.q.as_ref(), &t),
+    );
+    let nm = d.nt.as_ref().map(|nt| right_scale(nt.transpose(), &t));
     // (the caller's problem passed validation; should the balanced one not, by rounding in a
     // tolerance, it is solved as given)
     let pb = validate(
@@ -1152,9 +1152,7 @@ fn balanced(p: &Reduced, s: &RiccatiSettings) -> Option<(Reduced, Vec<f64>)> {
 /// powers of two; the closed loop T(Ã − B̃K̃)T⁻¹ has the same eigenvalues); the certificate
 /// stays that of the balanced problem and records T.
 fn unbalance(mut sol: RiccatiSolution, t: Vec<f64>) -> RiccatiSolution {
-    let (x, k) = (&sol.x, &sol.k);
-    sol.x = Mat::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] / t[i] / t[j]);
-    sol.k = Mat::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / t[j]);
+    (sol.x, sol.k) = super::balance::unscale_solution(sol.x.as_ref(), sol.k.as_ref(), &t);
     sol.certificate.state_scaling = Some(t);
     sol
 }

@@ -445,11 +445,9 @@ mod tests {
     use super::*;
     use faer::Mat;
 
+    /// Uniform in [−0.5, 0.5) (the shared generator halved: the same numbers as before).
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        0.5 * crate::control::test_lcg(seed)
     }
 
     /// Backward stability (‖M − UTUᵀ‖_F and ‖UᵀU − I‖_F within c·n·ε, c = 50: Householder

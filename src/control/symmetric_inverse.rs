@@ -298,12 +298,7 @@ mod tests {
     use faer::linalg::solvers::DenseSolveCore;
     use faer::{Mat, Side};
 
-    fn lcg(s: &mut u64) -> f64 {
-        *s = s
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((*s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
+    use crate::control::test_lcg as lcg;
 
     /// Symmetric D S D with S uniform in [−1, 1] (zero diagonal if asked) and D = 10^(spread·u).
     fn random_sym(n: usize, seed: u64, spread: f64, zero_diag: bool) -> Vec<f64> {

@@ -226,10 +226,10 @@ pub fn synthesize(spec: &Spec) -> Result<Synthesis, SolveError> {
     // Solve in balanced coordinates x = T x̃ (T diagonal, powers of two: exact), then map back.
     let t = balance(&p.ss.a);
     let (a, b, q, n) = (
-        similar(&p.ss.a, &t),
-        left(&p.ss.b, &t),
-        congruent(&p.q, &t),
-        right_scale(&p.n, &t),
+        similar(p.ss.a.as_ref(), &t),
+        left(p.ss.b.as_ref(), &t),
+        congruent(p.q.as_ref(), &t),
+        right_scale(p.n.as_ref(), &t),
     );
     let mut care = crate::control::solve_care(
         a.as_ref(),
@@ -270,8 +270,8 @@ pub fn synthesize(spec: &Spec) -> Result<Synthesis, SolveError> {
             unscale(&mut solution, &t);
             // Φ and Γ in the model's own (unscaled) coordinates
             let tinv: Vec<f64> = t.iter().map(|v| 1.0 / v).collect();
-            let phi = similar(&phi, &tinv);
-            let gamma = left(&gamma, &tinv);
+            let phi = similar(phi.as_ref(), &tinv);
+            let gamma = left(gamma.as_ref(), &tinv);
             Some(Sampled {
                 period: h,
                 phi,
@@ -289,28 +289,14 @@ pub fn synthesize(spec: &Spec) -> Result<Synthesis, SolveError> {
 
 /// Diagonal balancing (moved to [`crate::control::balance`], which the PBH diagnosis also uses).
 pub use crate::control::balance::balance;
+use crate::control::balance::{congruent, left, right_scale, similar};
 
-fn similar(a: &Mat<f64>, t: &[f64]) -> Mat<f64> {
-    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] * t[j] / t[i])
-}
-fn left(b: &Mat<f64>, t: &[f64]) -> Mat<f64> {
-    Mat::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / t[i])
-}
-fn congruent(q: &Mat<f64>, t: &[f64]) -> Mat<f64> {
-    Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] * t[i] * t[j])
-}
-fn right_scale(n: &Mat<f64>, t: &[f64]) -> Mat<f64> {
-    Mat::from_fn(n.nrows(), n.ncols(), |i, j| n[(i, j)] * t[i])
-}
 /// Map a solution of the balanced problem back: X = T⁻¹X̃T⁻¹, K = K̃T⁻¹ (eigenvalues unchanged).
 /// The certificate refers to the coordinates the solver certified: this balancing's x = T x̂
 /// composed with the solver's own x̂ = T′x̃ (`Certificate::state_scaling`), so the gain file
 /// records x = (T T′) x̃ against the model's states.
 fn unscale(s: &mut crate::control::RiccatiSolution, t: &[f64]) {
-    let x = &s.x;
-    s.x = Mat::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] / (t[i] * t[j]));
-    let k = &s.k;
-    s.k = Mat::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / t[j]);
+    (s.x, s.k) = crate::control::balance::unscale_solution(s.x.as_ref(), s.k.as_ref(), t);
     let total = match &s.certificate.state_scaling {
         Some(inner) => t.iter().zip(inner).map(|(a, b)| a * b).collect(),
         None => t.to_vec(),

@@ -9,6 +9,15 @@ use faer::Mat;
 /// stagnation; c = 10 is that level with a factor-of-ten margin.
 pub const C_RES: f64 = 10.0;
 
+/// The seeded generator of the control tests: a 64-bit LCG (Knuth's MMIX constants), uniform
+/// in [−1, 1).
+pub fn lcg(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+}
+
 /// The residual bound c·n·ε.
 pub fn res_bound(n: usize) -> f64 {
     C_RES * n as f64 * f64::EPSILON
