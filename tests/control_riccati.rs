@@ -409,7 +409,8 @@ fn graded_problems_are_balanced_and_certified() {
             );
         }
     }
-    // the grading is wide enough that the balancing is taken on most of them
+    // the grading is wide enough that the balancing is taken on most of them (measured: all 80;
+    // the floor only guards that the test keeps exercising it)
     assert!(balanced_count >= 60, "balanced {balanced_count} of 80");
 }
 
