@@ -25,7 +25,7 @@ pub fn balance(a: &Mat<f64>) -> Vec<f64> {
 /// rounding once f passed 2^53, and a sum that cancelled to a negative value never left the
 /// loops (an independent review: hangs on problems graded by 1e±12); the factors stay within
 /// 2^±FACTOR_EXP, so nothing overflows.
-fn osborne(h: &mut [f64], n: usize) -> Vec<f64> {
+pub(crate) fn osborne(h: &mut [f64], n: usize) -> Vec<f64> {
     const FACTOR_EXP: i32 = 400;
     let (lo, hi) = (2f64.powi(-FACTOR_EXP), 2f64.powi(FACTOR_EXP));
     let mut d = vec![1.0f64; n];

@@ -131,6 +131,11 @@
 //!
 //! ## Accuracy on the benchmark collections
 //!
+//! A second, independent method checks the first in the tests: the extended Hamiltonian
+//! pencil by complex QZ with reordering (`pencil.rs`, Van Dooren 1981, SciPy's route; test-only,
+//! and why it is not a fallback is said there). Its unrefined X agrees with the sign route's
+//! within 2.2·n·ε·κ (κ the condition estimate) on 64 seeded random problems, n = 1 … 30.
+//!
 //! See `src/control/BENCHMARKS.md` (CAREX/DAREX table against SciPy's required digits, and the
 //! solve times); the table is produced by `cargo test --release --test control_benchmarks --
 //! --nocapture`.
@@ -229,6 +234,8 @@ pub mod error;
 mod householder;
 pub mod kalman;
 pub mod lyapunov;
+#[cfg(test)]
+mod pencil;
 pub mod riccati;
 mod schur;
 mod symmetric_inverse;

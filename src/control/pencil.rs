@@ -1,0 +1,339 @@
+//! The stabilising solution of a CARE from the extended Hamiltonian pencil by the QZ algorithm
+//! with reordering: a second, independent method, used (for now) only by the tests, to check
+//! the matrix-sign route against it.
+//!
+//! Method (Van Dooren 1981, "A generalized eigenvalue approach for solving Riccati equations",
+//! SIAM J. Sci. Stat. Comput. 2(2), eq. (55); Arnold & Laub 1984; the route of SciPy's
+//! `solve_continuous_are`):
+//! 1. the extended pencil of order 2n + m, which never forms G = BR⁻¹Bᵀ,
+//!    M − λL = [A 0 B; −Q −Aᵀ −N; Nᵀ Bᵀ R] − λ·diag(I, I, 0);
+//! 2. balanced by D⁻¹(M − λL)D with D = diag(T, T⁻¹, S) (powers of two): Osborne's iteration on
+//!    |M| ([`super::balance`]; L only adds to the diagonal, which the iteration ignores), then
+//!    tᵢ = 2^round((log₂ d₁ᵢ − log₂ d₂ᵢ)/2) for the state and co-state (Benner's
+//!    structure-preserving form, as for the Hamiltonian) and sⱼ = d₃ⱼ for the inputs;
+//! 3. compressed to order 2n by the orthogonal complement of the last m columns: with
+//!    [B; −N; R] = QR (Householder), the pencil Q₂ᵀM[:, :2n] − λQ₂ᵀL[:, :2n], Q₂ = Q[:, m:];
+//! 4. complex QZ (faer's generalized Hessenberg reduction and QZ iteration,
+//!    `faer::linalg::gevd`), and the n eigenvalues with Re α/β < 0 moved to the top by swaps
+//!    of adjacent diagonal entries (one pair of plane rotations each, as LAPACK's ZTGEX2;
+//!    Kågström 1993);
+//! 5. the first n columns of Z span the stable deflating subspace [U₁; U₂] (unbalanced:
+//!    [T U₁; T⁻¹U₂]), and X = U₂U₁⁻¹, real in exact arithmetic (its imaginary part is dropped).
+//!
+//! Tried as a fallback of `solve_care` (eighth session) and not kept: taken whenever the sign
+//! route refused a problem, then refined and certified as a sign-function solution, it solved
+//! 5 of 13 extremely graded CAREs that the sign route refuses and SciPy solves (an independent
+//! review's family: A, Q and the inputs graded by up to 10^±6 independently, closed-loop
+//! eigenvalues spanning 10¹²; 2–6 correct digits against a 50-digit reference, SciPy's 2–10,
+//! every certificate's forward-error estimate ≫ 1), but the critical CAREX 11 was then accepted
+//! in 356 of 3 200 rotated and rescaled bases (28 when the fallback was taken only after a
+//! clearly unstable closed loop, |Re λ| > √ε·|λ|), where the sign route alone accepts none: on a
+//! critical problem QZ always returns some X, and the certificate's checks were made for the
+//! sign route's failure modes. A fallback needs a check that tells those apart first.
+#![allow(clippy::needless_range_loop)]
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::gevd::{gen_hessenberg, qz_cplx, GeneralizedSchurParams};
+use faer::{c64, Auto, Mat, MatRef, Par};
+
+/// X₀ of the CARE AᵀX + XA − (XB + N)R⁻¹(BᵀX + Nᵀ) + Q = 0 from the extended pencil (module
+/// docs), with `nt` = Nᵀ; `None` when the pencil does not have exactly n finite eigenvalues in
+/// the open left half plane, or U₁ is singular or a result is not finite.
+pub(crate) fn care_initial(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    nt: Option<MatRef<'_, f64>>,
+) -> Option<Mat<f64>> {
+    let n = a.nrows();
+    let m = b.ncols();
+    let nn = 2 * n;
+    let big = nn + m;
+    // 1. the extended pencil M (L = diag(I, I, 0) is kept implicit)
+    let mut mx = Mat::<f64>::zeros(big, big);
+    for j in 0..n {
+        for i in 0..n {
+            mx[(i, j)] = a[(i, j)];
+            mx[(n + i, j)] = -q[(i, j)];
+            mx[(n + i, n + j)] = -a[(j, i)];
+        }
+    }
+    for j in 0..m {
+        for i in 0..n {
+            mx[(i, nn + j)] = b[(i, j)];
+            mx[(nn + j, n + i)] = b[(i, j)];
+            if let Some(nt) = nt {
+                mx[(n + i, nn + j)] = -nt[(j, i)];
+                mx[(nn + j, i)] = nt[(j, i)];
+            }
+        }
+        for i in 0..m {
+            mx[(nn + i, nn + j)] = r[(i, j)];
+        }
+    }
+    // 2. balancing D⁻¹(M − λL)D; L's identity blocks are unchanged by it
+    let mut h: Vec<f64> = (0..big)
+        .flat_map(|j| (0..big).map(move |i| (i, j)))
+        .map(|(i, j)| mx[(i, j)].abs())
+        .collect();
+    let d = super::balance::osborne(&mut h, big);
+    let mut dd = vec![1.0; big];
+    for i in 0..n {
+        let e = ((d[i].log2() - d[n + i].log2()) / 2.0).round_ties_even();
+        dd[i] = 2f64.powi(e as i32);
+        dd[n + i] = 1.0 / dd[i];
+    }
+    dd[nn..].copy_from_slice(&d[nn..]);
+    let mx = Mat::from_fn(big, big, |i, j| mx[(i, j)] * dd[j] / dd[i]);
+    // 3. compression by the orthogonal complement of [B; −N; R]
+    let qfull = mx.get(.., nn..).qr().compute_Q();
+    let q2 = qfull.get(.., m..);
+    let mc = q2.transpose() * mx.get(.., ..nn);
+    let lc = q2.get(..nn, ..).transpose().to_owned();
+    // 4. QR of the second matrix (the generalized Hessenberg form wants it triangular)
+    let lqr = lc.qr();
+    let qb = lqr.compute_Q();
+    let a1 = qb.transpose() * &mc;
+    let rb = lqr.R();
+    let mut s = Mat::from_fn(nn, nn, |i, j| c64::new(a1[(i, j)], 0.0));
+    let mut t = Mat::from_fn(nn, nn, |i, j| {
+        c64::new(if i <= j { rb[(i, j)] } else { 0.0 }, 0.0)
+    });
+    if !(all_finite_c(&s) && all_finite_c(&t)) {
+        return None;
+    }
+    let mut z = Mat::<c64>::identity(nn, nn);
+    let params: GeneralizedSchurParams = Auto::<c64>::auto();
+    let hparams: gen_hessenberg::GeneralizedHessenbergParams = Auto::<c64>::auto();
+    let req = StackReq::any_of(&[
+        gen_hessenberg::generalized_hessenberg_scratch::<c64>(nn, hparams),
+        qz_cplx::hessenberg_to_qz_scratch::<c64>(nn, Par::Seq, params),
+    ]);
+    let mut buf = MemBuffer::new(req);
+    let stack = MemStack::new(&mut buf);
+    gen_hessenberg::generalized_hessenberg(
+        s.as_mut(),
+        t.as_mut(),
+        None,
+        Some(z.as_mut()),
+        Par::Seq,
+        stack,
+        hparams,
+    );
+    let mut alpha = faer::Col::<c64>::zeros(nn);
+    let mut beta = faer::Col::<c64>::zeros(nn);
+    qz_cplx::hessenberg_to_qz(
+        s.as_mut(),
+        t.as_mut(),
+        None,
+        Some(z.as_mut()),
+        alpha.as_mut(),
+        beta.as_mut(),
+        faer::linalg::evd::ComputeEigenvectors::Yes,
+        Par::Seq,
+        params,
+        stack,
+    );
+    if !(all_finite_c(&s) && all_finite_c(&t) && all_finite_c(&z)) {
+        return None;
+    }
+    // (the triangular form: entries below the diagonal are rounding or exactly zero)
+    for j in 0..nn {
+        for i in j + 1..nn {
+            s[(i, j)] = c64::new(0.0, 0.0);
+            t[(i, j)] = c64::new(0.0, 0.0);
+        }
+    }
+    // reorder: the stable eigenvalues (Re α/β < 0, β ≠ 0) to the top
+    let stable = |s: &Mat<c64>, t: &Mat<c64>, k: usize| {
+        let (sk, tk) = (s[(k, k)], t[(k, k)]);
+        tk.norm() > 0.0 && (sk * tk.conj()).re < 0.0
+    };
+    let mut placed = 0;
+    for k in 0..nn {
+        if stable(&s, &t, k) {
+            for i in (placed..k).rev() {
+                swap_adjacent(&mut s, &mut t, &mut z, i);
+            }
+            placed += 1;
+        }
+    }
+    if placed != n || (0..n).any(|k| !stable(&s, &t, k)) {
+        return None;
+    }
+    // 5. X = U₂U₁⁻¹ in the unbalanced coordinates: Xᵀ = U₁⁻ᵀU₂ᵀ
+    let u1 = Mat::from_fn(n, n, |i, j| z[(i, j)] * dd[i]);
+    let u2 = Mat::from_fn(n, n, |i, j| z[(n + i, j)] * dd[n + i]);
+    // U₁ singular to working precision: [U₁; U₂] (balanced) has orthonormal columns, so
+    // ‖U₁‖₂ ≤ 1, and a pivot of its LU factor below n·ε says the subspace represents no
+    // stabilising solution
+    let ub = Mat::from_fn(n, n, |i, j| z[(i, j)]);
+    let lub = ub.partial_piv_lu();
+    let pmin = (0..n).fold(f64::INFINITY, |lo, k| lo.min(lub.U()[(k, k)].norm()));
+    if pmin.is_nan() || pmin <= n as f64 * f64::EPSILON {
+        return None;
+    }
+    let lu = u1.transpose().partial_piv_lu();
+    let xt = faer::linalg::solvers::Solve::solve(&lu, u2.transpose());
+    let x = Mat::from_fn(n, n, |i, j| 0.5 * (xt[(j, i)].re + xt[(i, j)].re));
+    if x.as_ref().is_all_finite() {
+        Some(x)
+    } else {
+        None
+    }
+}
+
+fn all_finite_c(m: &Mat<c64>) -> bool {
+    (0..m.ncols())
+        .all(|j| (0..m.nrows()).all(|i| m[(i, j)].re.is_finite() && m[(i, j)].im.is_finite()))
+}
+
+/// Swap the adjacent diagonal entries i and i + 1 of the triangular pair (S, T) by unitary
+/// rotations, Qᴴ(S, T)Z with Z's rotation also applied to `z`. With the 2×2 blocks
+/// [s₁₁ s₁₂; 0 s₂₂] and [t₁₁ t₁₂; 0 t₂₂], the eigenvector of (s₂₂, t₂₂) is
+/// v = (t₂₂s₁₂ − s₂₂t₁₂, −(t₂₂s₁₁ − s₂₂t₁₁)) (its second row vanishes identically), the first
+/// column of the right rotation; the left rotation then maps S·v (or T·v, the larger: the two
+/// are parallel, and the larger is the accurate one, as LAPACK's ZTGEX2 chooses) onto e₁.
+/// Nothing is done when the two eigenvalues are equal (v = 0).
+fn swap_adjacent(s: &mut Mat<c64>, t: &mut Mat<c64>, z: &mut Mat<c64>, i: usize) {
+    let nn = s.nrows();
+    let (s11, s12, s22) = (s[(i, i)], s[(i, i + 1)], s[(i + 1, i + 1)]);
+    let (t11, t12, t22) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i + 1)]);
+    let g = t22 * s12 - s22 * t12;
+    let f = t22 * s11 - s22 * t11;
+    let nu = (g.norm_sqr() + f.norm_sqr()).sqrt();
+    if nu.is_nan() || nu <= 0.0 || !nu.is_finite() {
+        return;
+    }
+    // right rotation R = [c −s̄; s c̄] with (c, s) = v/‖v‖: columns i, i+1 of S, T (rows ≤ i+1), Z
+    let (c, sn) = (g / nu, -f / nu);
+    let rot_cols = |mat: &mut Mat<c64>, rows: usize| {
+        for k in 0..rows {
+            let (x, y) = (mat[(k, i)], mat[(k, i + 1)]);
+            mat[(k, i)] = x * c + y * sn;
+            mat[(k, i + 1)] = -x * sn.conj() + y * c.conj();
+        }
+    };
+    rot_cols(s, i + 2);
+    rot_cols(t, i + 2);
+    rot_cols(z, nn);
+    // left rotation: Qᴴ with Q's first column x/‖x‖, x = column i (rows i, i+1) of S or T
+    let (xs0, xs1) = (s[(i, i)], s[(i + 1, i)]);
+    let (xt0, xt1) = (t[(i, i)], t[(i + 1, i)]);
+    let ns = (xs0.norm_sqr() + xs1.norm_sqr()).sqrt();
+    let nt = (xt0.norm_sqr() + xt1.norm_sqr()).sqrt();
+    let (x0, x1, nx) = if ns >= nt {
+        (xs0, xs1, ns)
+    } else {
+        (xt0, xt1, nt)
+    };
+    if nx.is_nan() || nx <= 0.0 {
+        return;
+    }
+    let (qc, qs) = (x0 / nx, x1 / nx);
+    let rot_rows = |mat: &mut Mat<c64>| {
+        for k in i..nn {
+            let (x, y) = (mat[(i, k)], mat[(i + 1, k)]);
+            mat[(i, k)] = qc.conj() * x + qs.conj() * y;
+            mat[(i + 1, k)] = -qs * x + qc * y;
+        }
+        mat[(i + 1, i)] = c64::new(0.0, 0.0);
+    };
+    rot_rows(s);
+    rot_rows(t);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::benchmarks::random_care;
+    use crate::control::{solve_care, RiccatiSettings};
+
+    /// The two methods agree on seeded random stabilisable problems (n = 1 … 30): the QZ route's
+    /// unrefined X is within the first-order error bound of a backward-stable method,
+    /// ‖ΔX‖_F/‖X‖_F ≤ c·n·ε·κ with κ the sign route's condition estimate and c = 100 for the
+    /// backward error of the pencil's reductions (QR, Hessenberg–triangular, QZ, the swaps and
+    /// the n×n solve, each a small multiple of n·ε). Measured: the largest ratio to n·ε·κ is
+    /// printed by the test.
+    #[test]
+    fn qz_route_agrees_with_the_sign_route() {
+        let s = RiccatiSettings::default();
+        let mut worst: f64 = 0.0;
+        for n in [1usize, 2, 3, 5, 8, 13, 17, 30] {
+            for m in [1, n.div_ceil(3)] {
+                for seed in 0..4u64 {
+                    let p = random_care(n, m, 100 * n as u64 + seed);
+                    let sol = solve_care(
+                        p.a.as_ref(),
+                        p.b.as_ref(),
+                        p.q.as_ref(),
+                        p.r.as_ref(),
+                        None,
+                        &s,
+                    )
+                    .expect("the sign route solves a generic random problem");
+                    let x0 =
+                        care_initial(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None)
+                            .expect("the QZ route solves a generic random problem");
+                    let err = (&x0 - &sol.x).norm_l2() / sol.x.norm_l2();
+                    let unit = n as f64 * f64::EPSILON * sol.certificate.condition_estimate;
+                    worst = worst.max(err / unit);
+                    assert!(
+                        err <= 100.0 * unit,
+                        "n={n} m={m} seed={seed}: {err:e} against n·ε·κ = {unit:e}"
+                    );
+                }
+            }
+        }
+        eprintln!("largest ‖ΔX‖/‖X‖ over n·ε·κ: {worst:.3}");
+    }
+
+    /// With the cross term N: the extended pencil carries N itself (the sign route reduces it
+    /// away first), so agreement checks both treatments.
+    #[test]
+    fn qz_route_agrees_with_cross_terms() {
+        let s = RiccatiSettings::default();
+        for (n, m, seed) in [(4usize, 2usize, 1u64), (9, 3, 2), (17, 3, 3)] {
+            let p = random_care(n, m, seed);
+            // N small enough that [Q N; Nᵀ R] ⪰ 0: Q ⪰ 10⁻²I and R ⪰ I, so ‖N‖₂ < 0.1 suffices
+            let nm = Mat::from_fn(n, m, |i, j| {
+                0.05 * (((3 * i + 7 * j) % 11) as f64 / 11.0 - 0.5) / (n as f64).sqrt()
+            });
+            let sol = solve_care(
+                p.a.as_ref(),
+                p.b.as_ref(),
+                p.q.as_ref(),
+                p.r.as_ref(),
+                Some(nm.as_ref()),
+                &s,
+            )
+            .expect("solvable");
+            let nt = nm.transpose().to_owned();
+            let x0 = care_initial(
+                p.a.as_ref(),
+                p.b.as_ref(),
+                p.q.as_ref(),
+                p.r.as_ref(),
+                Some(nt.as_ref()),
+            )
+            .expect("the QZ route solves it");
+            let err = (&x0 - &sol.x).norm_l2() / sol.x.norm_l2();
+            let unit = n as f64 * f64::EPSILON * sol.certificate.condition_estimate;
+            assert!(
+                err <= 100.0 * unit,
+                "n={n}: {err:e} against n·ε·κ = {unit:e}"
+            );
+        }
+    }
+
+    /// A problem with no stabilising solution gives no X: A = 1 (unstable), B = 0.
+    #[test]
+    fn unstabilisable_problem_has_no_stable_subspace() {
+        let a = Mat::from_fn(1, 1, |_, _| 1.0);
+        let b = Mat::from_fn(1, 1, |_, _| 0.0);
+        let q = Mat::from_fn(1, 1, |_, _| 1.0);
+        let r = Mat::from_fn(1, 1, |_, _| 1.0);
+        assert!(care_initial(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None).is_none());
+    }
+}
