@@ -26,10 +26,16 @@
 //! review's family: A, Q and the inputs graded by up to 10^±6 independently, closed-loop
 //! eigenvalues spanning 10¹²; 2–6 correct digits against a 50-digit reference, SciPy's 2–10,
 //! every certificate's forward-error estimate ≫ 1), but the critical CAREX 11 was then accepted
-//! in 356 of 3 200 rotated and rescaled bases (28 when the fallback was taken only after a
-//! clearly unstable closed loop, |Re λ| > √ε·|λ|), where the sign route alone accepts none: on a
+//! in 356 of 3 200 rotated and rescaled bases, where the sign route alone accepts none: on a
 //! critical problem QZ always returns some X, and the certificate's checks were made for the
-//! sign route's failure modes. A fallback needs a check that tells those apart first.
+//! sign route's failure modes. Gated — taken only after a sign result with a clearly unstable
+//! closed loop (|Re λ| > √ε·|λ|), kept only when every closed-loop eigenvalue has damping ratio
+//! |Re λ|/|λ| > 10³·√ε (CAREX 11's accepted QZ solutions reached at most 44·√ε) — it left the
+//! critical tests unchanged and still solved 3 of the 13, but on 1 500 generated critical
+//! problems (an undamped, zero or double-zero mode unobservable through Q, in oblique bases)
+//! it accepted 5 more than the sign route's 78 (36 more when taken after any numerical
+//! refusal): a real eigenvalue at the boundary has damping ratio 1. A fallback needs a check
+//! that tells a critical problem from a stiff one by the eigenvalues' conditioning first.
 #![allow(clippy::needless_range_loop)]
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
