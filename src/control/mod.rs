@@ -134,7 +134,11 @@
 //! A second, independent method checks the first in the tests: the extended Hamiltonian
 //! pencil by complex QZ with reordering (`pencil.rs`, Van Dooren 1981, SciPy's route; test-only,
 //! and why it is not a fallback is said there). Its unrefined X agrees with the sign route's
-//! within 2.2·n·ε·κ (κ the condition estimate) on 64 seeded random problems, n = 1 … 30.
+//! within 2.2·n·ε·κ (κ the condition estimate) on 64 seeded random problems, n = 1 … 30, and
+//! within 100·n·ε·κ + 10·ferr on 17 of the 18 CAREX cases the sign route solves (CAREX 20,
+//! n = 421, κ ≈ 8e13: 5.5e-6); on CAREX 12 the two differ by 4.3e-4, the QZ route's own error
+//! (SciPy's solver, the same method: 6.3e-4; ours ≥ 6 digits), and CAREX 17 (κ ≈ 1e19) has no
+//! X by QZ.
 //!
 //! See `src/control/BENCHMARKS.md` (CAREX/DAREX table against SciPy's required digits, and the
 //! solve times); the table is produced by `cargo test --release --test control_benchmarks --

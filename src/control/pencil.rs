@@ -333,6 +333,63 @@ mod tests {
         }
     }
 
+    /// On the CAREX collection (ill-conditioned members included) the two methods agree to
+    /// the first-order bound of their errors: ‖X_QZ − X_sign‖_F/‖X_sign‖_F ≤ 100·n·ε·κ +
+    /// 10·ferr, κ and ferr the sign route's condition and forward-error estimates (the QZ
+    /// route's unrefined error is within c·n·ε·κ as above; the sign route's within its
+    /// estimate, measured to hold within 10× in the reviews). The cases the sign route refuses
+    /// (CAREX 11, critical) are skipped; measured ratios are printed.
+    #[test]
+    fn qz_route_agrees_on_carex() {
+        use crate::control::benchmarks::{carex, CAREX_COUNT};
+        let mut compared = 0;
+        for k in 1..=CAREX_COUNT {
+            let p = carex(k).expect("data files").expect("in range");
+            let s = RiccatiSettings {
+                require_psd_q: p.q_psd,
+                ..Default::default()
+            };
+            let Ok(sol) = solve_care(
+                p.a.as_ref(),
+                p.b.as_ref(),
+                p.q.as_ref(),
+                p.r.as_ref(),
+                None,
+                &s,
+            ) else {
+                eprintln!("{}: refused by the sign route", p.id);
+                continue;
+            };
+            let n = p.a.nrows();
+            let x0 = care_initial(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None);
+            let Some(x0) = x0 else {
+                // a SciPy known failure may have no X by its method (CAREX 17, κ ≈ 1e19)
+                assert!(p.scipy_digits.is_none(), "{}: no X from the QZ route", p.id);
+                eprintln!("{}: no X from the QZ route (a SciPy known failure)", p.id);
+                continue;
+            };
+            let c = &sol.certificate;
+            let err = (&x0 - &sol.x).norm_l2() / sol.x.norm_l2();
+            let bound = 100.0 * n as f64 * f64::EPSILON * c.condition_estimate
+                + 10.0 * c.forward_error_estimate;
+            eprintln!(
+                "{}: n = {n}, ‖ΔX‖/‖X‖ = {err:.1e}, bound {bound:.1e}, κ = {:.1e}",
+                p.id, c.condition_estimate
+            );
+            // SciPy's known failures (its residual digits; `scipy_digits` None) are where its
+            // method, this one, is weak: CAREX 12, the badly scaled BB01AD 2.6, has X to 4.3e-4
+            // by this route, and SciPy 1.17's solve_continuous_are to 6.3e-4 on the same data
+            let limit = if p.scipy_digits.is_none() {
+                bound.max(1e-3)
+            } else {
+                bound
+            };
+            assert!(err <= limit, "{}: {err:e} > {limit:e}", p.id);
+            compared += 1;
+        }
+        assert!(compared >= 18, "only {compared} CAREX cases compared");
+    }
+
     /// A problem with no stabilising solution gives no X: A = 1 (unstable), B = 0.
     #[test]
     fn unstabilisable_problem_has_no_stable_subspace() {
