@@ -20,22 +20,25 @@
 //! 5. the first n columns of Z span the stable deflating subspace [U₁; U₂] (unbalanced:
 //!    [T U₁; T⁻¹U₂]), and X = U₂U₁⁻¹, real in exact arithmetic (its imaginary part is dropped).
 //!
-//! Tried as a fallback of `solve_care` (eighth session) and not kept: taken whenever the sign
-//! route refused a problem, then refined and certified as a sign-function solution, it solved
-//! 5 of 13 extremely graded CAREs that the sign route refuses and SciPy solves (an independent
-//! review's family: A, Q and the inputs graded by up to 10^±6 independently, closed-loop
-//! eigenvalues spanning 10¹²; 2–6 correct digits against a 50-digit reference, SciPy's 2–10,
-//! every certificate's forward-error estimate ≫ 1), but the critical CAREX 11 was then accepted
-//! in 356 of 3 200 rotated and rescaled bases, where the sign route alone accepts none: on a
-//! critical problem QZ always returns some X, and the certificate's checks were made for the
-//! sign route's failure modes. Gated — taken only after a sign result with a clearly unstable
-//! closed loop (|Re λ| > √ε·|λ|), kept only when every closed-loop eigenvalue has damping ratio
-//! |Re λ|/|λ| > 10³·√ε (CAREX 11's accepted QZ solutions reached at most 44·√ε) — it left the
-//! critical tests unchanged and still solved 3 of the 13, but on 1 500 generated critical
-//! problems (an undamped, zero or double-zero mode unobservable through Q, in oblique bases)
-//! it accepted 5 more than the sign route's 78 (36 more when taken after any numerical
-//! refusal): a real eigenvalue at the boundary has damping ratio 1. A fallback needs a check
-//! that tells a critical problem from a stiff one by the eigenvalues' conditioning first.
+//! Tried as a fallback of `solve_care` (eighth session) and not kept:
+//! - **Taken whenever the sign route refused a problem**, then refined and certified as a
+//!   sign-function solution, it solved 5 of 13 extremely graded CAREs that the sign route
+//!   refuses and SciPy solves (an independent review's family: A, Q and the inputs graded by up
+//!   to 10^±6 independently, closed-loop eigenvalues spanning 10¹²; 1.6–5.1 correct digits
+//!   against an 80-digit Newton reference, SciPy's 2.5–10.1, every certificate's forward-error
+//!   estimate ≫ 1). But the critical CAREX 11 was then accepted in 356 of 3 200 rotated and
+//!   rescaled bases, where the sign route alone accepts none: on a critical problem QZ always
+//!   returns some X, and the certificate's checks were made for the sign route's failure modes.
+//! - **Gated** — taken only after a sign result with a clearly unstable closed loop
+//!   (|Re λ| > √ε·|λ|), kept only when every closed-loop eigenvalue has damping ratio
+//!   |Re λ|/|λ| > 10³·√ε (CAREX 11's accepted QZ solutions reached at most 44·√ε) — it left the
+//!   critical tests unchanged and still solved 3 of the 13. But on 1 500 generated critical
+//!   problems (an undamped, zero or double-zero mode unobservable through Q, in oblique bases)
+//!   it accepted 5 more than the sign route's 78 (36 more when taken, still gated, after any
+//!   numerical refusal): a real eigenvalue at the boundary has damping ratio 1.
+//!
+//! A fallback needs a check that tells a critical problem from a stiff one by the eigenvalues'
+//! conditioning first.
 #![allow(clippy::needless_range_loop)]
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
