@@ -39,6 +39,15 @@
 //!
 //! A fallback needs a check that tells a critical problem from a stiff one by the eigenvalues'
 //! conditioning first.
+//!
+//! The DARE counterpart, the pencil [A 0 B; −Q I −N; Nᵀ 0 R] − λ[I 0 0; 0 Aᵀ 0; 0 −Bᵀ 0] with
+//! the eigenvalues inside the unit circle selected, was tried too and not kept: it agreed with
+//! the sign route within the CAREX test's bound on 18 seeded random DAREs and DAREX 1–13, but
+//! where A is singular the pencil has infinite eigenvalues, for which faer 0.24.4's complex QZ
+//! returned α = β = 0 (LAPACK's zgges: β = 0, α ≠ 0), and the finite eigenvalues beside them
+//! lost accuracy: DAREX 14's pair at 1 ∓ 2.2e-8 moved by 8e-13 against LAPACK's, its X by
+//! 6.8e-5 (the sign route's error 1.1e-15 and SciPy's 1.8e-8 against a 60-digit Newton
+//! reference), and DAREX 15 (a shift, A nilpotent) gave no X.
 #![allow(clippy::needless_range_loop)]
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
