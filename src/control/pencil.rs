@@ -265,8 +265,32 @@ fn swap_adjacent(s: &mut Mat<c64>, t: &mut Mat<c64>, z: &mut Mat<c64>, i: usize)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::benchmarks::random_care;
-    use crate::control::{solve_care, RiccatiSettings};
+    use crate::control::benchmarks::{random_care, Problem};
+    use crate::control::{solve_care, ControlError, RiccatiSettings, RiccatiSolution};
+
+    /// Both routes on `p` with the cross term `nm` (N): the sign route's result and the QZ
+    /// route's X.
+    fn both(
+        p: &Problem,
+        nm: Option<&Mat<f64>>,
+        s: &RiccatiSettings,
+    ) -> (Result<RiccatiSolution, ControlError>, Option<Mat<f64>>) {
+        let (a, b, q, r) = (p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref());
+        let nt = nm.map(|x| x.transpose().to_owned());
+        (
+            solve_care(a, b, q, r, nm.map(|x| x.as_ref()), s),
+            care_initial(a, b, q, r, nt.as_ref().map(|x| x.as_ref())),
+        )
+    }
+
+    /// ‖X_QZ − X_sign‖_F/‖X_sign‖_F, and the unit n·ε·κ of the sign route's condition estimate.
+    fn difference(x0: &Mat<f64>, sol: &RiccatiSolution) -> (f64, f64) {
+        let n = x0.nrows() as f64;
+        (
+            (x0 - &sol.x).norm_l2() / sol.x.norm_l2(),
+            n * f64::EPSILON * sol.certificate.condition_estimate,
+        )
+    }
 
     /// The two methods agree on seeded random stabilisable problems (n = 1 … 30): the QZ route's
     /// unrefined X is within the first-order error bound of a backward-stable method,
@@ -282,20 +306,10 @@ mod tests {
             for m in [1, n.div_ceil(3)] {
                 for seed in 0..4u64 {
                     let p = random_care(n, m, 100 * n as u64 + seed);
-                    let sol = solve_care(
-                        p.a.as_ref(),
-                        p.b.as_ref(),
-                        p.q.as_ref(),
-                        p.r.as_ref(),
-                        None,
-                        &s,
-                    )
-                    .expect("the sign route solves a generic random problem");
-                    let x0 =
-                        care_initial(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None)
-                            .expect("the QZ route solves a generic random problem");
-                    let err = (&x0 - &sol.x).norm_l2() / sol.x.norm_l2();
-                    let unit = n as f64 * f64::EPSILON * sol.certificate.condition_estimate;
+                    let (sol, x0) = both(&p, None, &s);
+                    let sol = sol.expect("the sign route solves a generic random problem");
+                    let x0 = x0.expect("the QZ route solves a generic random problem");
+                    let (err, unit) = difference(&x0, &sol);
                     worst = worst.max(err / unit);
                     assert!(
                         err <= 100.0 * unit,
@@ -318,26 +332,10 @@ mod tests {
             let nm = Mat::from_fn(n, m, |i, j| {
                 0.05 * (((3 * i + 7 * j) % 11) as f64 / 11.0 - 0.5) / (n as f64).sqrt()
             });
-            let sol = solve_care(
-                p.a.as_ref(),
-                p.b.as_ref(),
-                p.q.as_ref(),
-                p.r.as_ref(),
-                Some(nm.as_ref()),
-                &s,
-            )
-            .expect("solvable");
-            let nt = nm.transpose().to_owned();
-            let x0 = care_initial(
-                p.a.as_ref(),
-                p.b.as_ref(),
-                p.q.as_ref(),
-                p.r.as_ref(),
-                Some(nt.as_ref()),
-            )
-            .expect("the QZ route solves it");
-            let err = (&x0 - &sol.x).norm_l2() / sol.x.norm_l2();
-            let unit = n as f64 * f64::EPSILON * sol.certificate.condition_estimate;
+            let (sol, x0) = both(&p, Some(&nm), &s);
+            let sol = sol.expect("solvable");
+            let x0 = x0.expect("the QZ route solves it");
+            let (err, unit) = difference(&x0, &sol);
             assert!(
                 err <= 100.0 * unit,
                 "n={n}: {err:e} against n·ε·κ = {unit:e}"
@@ -361,19 +359,12 @@ mod tests {
                 require_psd_q: p.q_psd,
                 ..Default::default()
             };
-            let Ok(sol) = solve_care(
-                p.a.as_ref(),
-                p.b.as_ref(),
-                p.q.as_ref(),
-                p.r.as_ref(),
-                None,
-                &s,
-            ) else {
+            let (sol, x0) = both(&p, None, &s);
+            let Ok(sol) = sol else {
                 eprintln!("{}: refused by the sign route", p.id);
                 continue;
             };
             let n = p.a.nrows();
-            let x0 = care_initial(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), None);
             let Some(x0) = x0 else {
                 // a SciPy known failure may have no X by its method (CAREX 17, κ ≈ 1e19)
                 assert!(p.scipy_digits.is_none(), "{}: no X from the QZ route", p.id);
@@ -381,9 +372,8 @@ mod tests {
                 continue;
             };
             let c = &sol.certificate;
-            let err = (&x0 - &sol.x).norm_l2() / sol.x.norm_l2();
-            let bound = 100.0 * n as f64 * f64::EPSILON * c.condition_estimate
-                + 10.0 * c.forward_error_estimate;
+            let (err, unit) = difference(&x0, &sol);
+            let bound = 100.0 * unit + 10.0 * c.forward_error_estimate;
             eprintln!(
                 "{}: n = {n}, ‖ΔX‖/‖X‖ = {err:.1e}, bound {bound:.1e}, κ = {:.1e}",
                 p.id, c.condition_estimate
@@ -391,6 +381,7 @@ mod tests {
             // SciPy's known failures (its residual digits; `scipy_digits` None) are where its
             // method, this one, is weak: CAREX 12, the badly scaled BB01AD 2.6, has X to 4.3e-4
             // by this route, and SciPy 1.17's solve_continuous_are to 6.3e-4 on the same data
+            // (the limit 1e-3: that error rounded up to the next decade)
             let limit = if p.scipy_digits.is_none() {
                 bound.max(1e-3)
             } else {
