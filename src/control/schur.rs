@@ -22,6 +22,32 @@ use super::householder::{pythag, reflector};
 /// 30·max(10, n) iterations per eigenvalue block (DLAHQR's limit) or an entry is not finite.
 pub(crate) fn real_schur(m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
     assert_eq!(m.len(), n * n, "real_schur: m is not n×n");
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        return simd.vectorize(Dispatched { m, n });
+    }
+    real_schur_generic(m, n)
+}
+
+/// [`real_schur`] under pulp's AVX2 dispatch (a named call forced inline, see
+/// `symmetric_inverse`).
+#[cfg(target_arch = "x86_64")]
+struct Dispatched<'a> {
+    m: &'a [f64],
+    n: usize,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Dispatched<'_> {
+    type Output = Option<(Vec<f64>, Vec<f64>)>;
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        real_schur_generic(self.m, self.n)
+    }
+}
+
+#[inline(always)]
+fn real_schur_generic(m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
     // as LAPACK's DGEES: a matrix whose largest entry lies outside [√safmin/ε, ε/√safmin] is
     // scaled into that range first (by a power of two, exactly), since the deflation test
     // treats subdiagonal entries below safmin·n/ε as zero (review: at 1e-300 the form was
@@ -55,6 +81,7 @@ pub(crate) fn real_schur(m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
 
 /// Reduce `h` to upper Hessenberg form by Householder reflections, accumulated into `z` (Q):
 /// H ← QᵀHQ, Z ← ZQ.
+#[inline(always)]
 fn hessenberg(h: &mut [f64], z: &mut [f64], n: usize) {
     let mut v = vec![0.0; n];
     let mut s = vec![0.0; n];
@@ -110,6 +137,7 @@ fn rot(x: f64, y: f64, c: f64, s: f64) -> (f64, f64) {
 
 /// The implicit double-shift QR iteration on the Hessenberg `h`, accumulating into `z`
 /// (DLAHQR with WANTT and WANTZ, ILO = 1, IHI = N).
+#[inline(always)]
 fn francis(h: &mut [f64], z: &mut [f64], n: usize) -> Option<()> {
     if n == 0 {
         return Some(());
