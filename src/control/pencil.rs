@@ -1,4 +1,4 @@
-//! The stabilising solution of a CARE from the extended Hamiltonian pencil by the QZ algorithm
+//! The stabilising solution of a CARE or a DARE from the extended pencil by the QZ algorithm
 //! with reordering: a second, independent method, used (for now) only by the tests, to check
 //! the matrix-sign route against it.
 //!
@@ -40,14 +40,17 @@
 //! A fallback needs a check that tells a critical problem from a stiff one by the eigenvalues'
 //! conditioning first.
 //!
-//! The DARE counterpart, the pencil [A 0 B; −Q I −N; Nᵀ 0 R] − λ[I 0 0; 0 Aᵀ 0; 0 −Bᵀ 0] with
-//! the eigenvalues inside the unit circle selected, was tried too and not kept: it agreed with
-//! the sign route within the CAREX test's bound on 18 seeded random DAREs and DAREX 1–13, but
-//! where A is singular the pencil has infinite eigenvalues, for which faer 0.24.4's complex QZ
-//! returned α = β = 0 (LAPACK's zgges: β = 0, α ≠ 0), and the finite eigenvalues beside them
-//! lost accuracy: DAREX 14's pair at 1 ∓ 2.2e-8 moved by 8e-13 against LAPACK's, its X by
-//! 6.8e-5 (the sign route's error 1.1e-15 and SciPy's 1.8e-8 against a 60-digit Newton
-//! reference), and DAREX 15 (a shift, A nilpotent) gave no X.
+//! The DARE (Van Dooren 1981; the route of SciPy's `solve_discrete_are`): the pencil
+//! [A 0 B; −Q I −N; Nᵀ 0 R] − λ[I 0 0; 0 Aᵀ 0; 0 −Bᵀ 0], balanced on |M| + |L| and compressed
+//! as above, then replaced by its Cayley transform (M̃ + L̃) − μ(M̃ − L̃), μ = (λ + 1)/(λ − 1),
+//! so that the n eigenvalues inside the unit circle are those with Re μ < 0 and the CARE's
+//! selection applies. Where A is singular the pencil has infinite eigenvalues; for them
+//! faer 0.24.4's complex QZ returned α = β = 0 (LAPACK's zgges: β = 0, α ≠ 0), and without the
+//! transform (eighth session) the finite eigenvalues beside them lost accuracy: DAREX 14's X
+//! was 6.8e-5 off (the sign route's error 1.1e-15 and SciPy's 1.8e-8 against a 60-digit Newton
+//! reference) and DAREX 15 (a shift, A nilpotent) gave no X. After the transform they are
+//! μ = 1, finite: DAREX 14 agrees with the sign route to 4.5e-10 and DAREX 15 to 8.0e-13
+//! (tests below).
 #![allow(clippy::needless_range_loop)]
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -90,10 +93,72 @@ pub(crate) fn care_initial(
             mx[(nn + i, nn + j)] = r[(i, j)];
         }
     }
-    // 2. balancing D⁻¹(M − λL)D; L's identity blocks are unchanged by it
+    deflating_solution(mx, None, n, m)
+}
+
+/// X₀ of the DARE AᵀXA − X − (AᵀXB + N)(R + BᵀXB)⁻¹(BᵀXA + Nᵀ) + Q = 0 from the extended
+/// symplectic pencil (module docs), with `nt` = Nᵀ; `None` as for [`care_initial`], with the
+/// eigenvalues inside the unit circle in place of the left half plane.
+pub(crate) fn dare_initial(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    nt: Option<MatRef<'_, f64>>,
+) -> Option<Mat<f64>> {
+    let n = a.nrows();
+    let m = b.ncols();
+    let nn = 2 * n;
+    let big = nn + m;
+    // M = [A 0 B; −Q I −N; Nᵀ 0 R], and L's first 2n columns [I 0; 0 Aᵀ; 0 −Bᵀ] (its last m
+    // are zero)
+    let mut mx = Mat::<f64>::zeros(big, big);
+    let mut lx = Mat::<f64>::zeros(big, nn);
+    for j in 0..n {
+        for i in 0..n {
+            mx[(i, j)] = a[(i, j)];
+            mx[(n + i, j)] = -q[(i, j)];
+            lx[(n + i, n + j)] = a[(j, i)];
+        }
+        mx[(n + j, n + j)] = 1.0;
+        lx[(j, j)] = 1.0;
+    }
+    for j in 0..m {
+        for i in 0..n {
+            mx[(i, nn + j)] = b[(i, j)];
+            lx[(nn + j, n + i)] = -b[(i, j)];
+            if let Some(nt) = nt {
+                mx[(n + i, nn + j)] = -nt[(j, i)];
+                mx[(nn + j, i)] = nt[(j, i)];
+            }
+        }
+        for i in 0..m {
+            mx[(nn + i, nn + j)] = r[(i, j)];
+        }
+    }
+    deflating_solution(mx, Some(lx), n, m)
+}
+
+/// Steps 2–5 (module docs) on the extended pencil M − λL of order 2n + m: `lx` holds L's first
+/// 2n columns (its last m are zero), `None` for the CARE's diag(I, I, 0). With `lx` (the DARE)
+/// the compressed pencil (M̃, L̃) is replaced by its Cayley transform (M̃ + L̃, M̃ − L̃), whose
+/// eigenvalues μ = (λ + 1)/(λ − 1) lie in the open left half plane exactly when |λ| < 1: the
+/// pencil's infinite eigenvalues (those of a singular A) become μ = 1, finite, and the
+/// selection is the CARE's.
+fn deflating_solution(mx: Mat<f64>, lx: Option<Mat<f64>>, n: usize, m: usize) -> Option<Mat<f64>> {
+    let nn = 2 * n;
+    let big = nn + m;
+    // 2. balancing D⁻¹(M − λL)D, Osborne's iteration on |M| + |L| (the CARE's L has only
+    // diagonal entries, which the iteration ignores, and is unchanged by the scaling)
     let mut h: Vec<f64> = (0..big)
         .flat_map(|j| (0..big).map(move |i| (i, j)))
-        .map(|(i, j)| mx[(i, j)].abs())
+        .map(|(i, j)| {
+            let l = match &lx {
+                Some(l) if j < nn => l[(i, j)].abs(),
+                _ => 0.0,
+            };
+            mx[(i, j)].abs() + l
+        })
         .collect();
     let d = super::balance::osborne(&mut h, big);
     let mut dd = vec![1.0; big];
@@ -108,7 +173,14 @@ pub(crate) fn care_initial(
     let qfull = mx.get(.., nn..).qr().compute_Q();
     let q2 = qfull.get(.., m..);
     let mc = q2.transpose() * mx.get(.., ..nn);
-    let lc = q2.get(..nn, ..).transpose().to_owned();
+    let (mc, lc) = match &lx {
+        None => (mc, q2.get(..nn, ..).transpose().to_owned()),
+        Some(l) => {
+            let l = Mat::from_fn(big, nn, |i, j| l[(i, j)] * dd[j] / dd[i]);
+            let lc = q2.transpose() * &l;
+            (&mc + &lc, &mc - &lc)
+        }
+    };
     // 4. QR of the second matrix (the generalized Hessenberg form wants it triangular)
     let lqr = lc.qr();
     let qb = lqr.compute_Q();
@@ -265,8 +337,8 @@ fn swap_adjacent(s: &mut Mat<c64>, t: &mut Mat<c64>, z: &mut Mat<c64>, i: usize)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::benchmarks::{random_care, Problem};
-    use crate::control::{solve_care, ControlError, RiccatiSettings, RiccatiSolution};
+    use crate::control::benchmarks::{random_care, random_dare, Problem};
+    use crate::control::{solve_care, solve_dare, ControlError, RiccatiSettings, RiccatiSolution};
 
     /// Both routes on `p` with the cross term `nm` (N): the sign route's result and the QZ
     /// route's X.
@@ -393,6 +465,87 @@ mod tests {
         assert!(compared >= 18, "only {compared} CAREX cases compared");
     }
 
+    /// The DARE counterparts of [`both`]: the sign route's result and the QZ route's X.
+    fn both_dare(
+        p: &Problem,
+        nm: Option<&Mat<f64>>,
+        s: &RiccatiSettings,
+    ) -> (Result<RiccatiSolution, ControlError>, Option<Mat<f64>>) {
+        let (a, b, q, r) = (p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref());
+        let nt = nm.map(|x| x.transpose().to_owned());
+        (
+            solve_dare(a, b, q, r, nm.map(|x| x.as_ref()), s),
+            dare_initial(a, b, q, r, nt.as_ref().map(|x| x.as_ref())),
+        )
+    }
+
+    /// The DARE routes agree on seeded random problems (n = 1 … 30, some open-loop modes
+    /// outside the unit circle) within the bound of [`qz_route_agrees_with_the_sign_route`],
+    /// with and without a cross term.
+    #[test]
+    fn dare_qz_route_agrees_with_the_sign_route() {
+        let s = RiccatiSettings::default();
+        let mut worst: f64 = 0.0;
+        for n in [1usize, 2, 3, 5, 8, 13, 17, 30] {
+            for m in [1, n.div_ceil(3)] {
+                for seed in 0..3u64 {
+                    let p = random_dare(n, m, 200 * n as u64 + seed);
+                    // N as in the CARE test: [Q N; Nᵀ R] ⪰ 0 (Q ⪰ 10⁻²I, R ⪰ I, ‖N‖₂ < 0.1)
+                    let nm = Mat::from_fn(n, m, |i, j| {
+                        0.05 * (((3 * i + 7 * j) % 11) as f64 / 11.0 - 0.5) / (n as f64).sqrt()
+                    });
+                    for cross in [None, Some(&nm)] {
+                        let (sol, x0) = both_dare(&p, cross, &s);
+                        let sol = sol.expect("the sign route solves a generic random DARE");
+                        let x0 = x0.expect("the QZ route solves a generic random DARE");
+                        let (err, unit) = difference(&x0, &sol);
+                        worst = worst.max(err / unit);
+                        assert!(
+                            err <= 100.0 * unit,
+                            "n={n} m={m} seed={seed} N={}: {err:e} against n·ε·κ = {unit:e}",
+                            cross.is_some()
+                        );
+                    }
+                }
+            }
+        }
+        eprintln!("DARE: largest ‖ΔX‖/‖X‖ over n·ε·κ: {worst:.3}");
+    }
+
+    /// On the DAREX collection, as [`qz_route_agrees_on_carex`]: within 100·n·ε·κ + 10·ferr
+    /// of the sign route, including DAREX 14 and 15, whose A is singular (the pencil's
+    /// infinite eigenvalues; module docs).
+    #[test]
+    fn dare_qz_route_agrees_on_darex() {
+        use crate::control::benchmarks::{darex, DAREX_COUNT};
+        let mut compared = 0;
+        for k in 1..=DAREX_COUNT {
+            let p = darex(k).expect("in range");
+            let s = RiccatiSettings {
+                require_psd_q: p.q_psd,
+                ..Default::default()
+            };
+            let (sol, x0) = both_dare(&p, None, &s);
+            let Ok(sol) = sol else {
+                eprintln!("{}: refused by the sign route", p.id);
+                continue;
+            };
+            let x0 = x0.unwrap_or_else(|| panic!("{}: no X from the QZ route", p.id));
+            let c = &sol.certificate;
+            let (err, unit) = difference(&x0, &sol);
+            let bound = 100.0 * unit + 10.0 * c.forward_error_estimate;
+            eprintln!(
+                "{}: n = {}, ‖ΔX‖/‖X‖ = {err:.1e}, bound {bound:.1e}, κ = {:.1e}",
+                p.id,
+                p.a.nrows(),
+                c.condition_estimate
+            );
+            assert!(err <= bound, "{}: {err:e} > {bound:e}", p.id);
+            compared += 1;
+        }
+        assert!(compared >= 13, "only {compared} DAREX cases compared");
+    }
+
     /// A problem with no stabilising solution gives no X: A = 1 (unstable), B = 0.
     #[test]
     fn unstabilisable_problem_has_no_stable_subspace() {
@@ -401,5 +554,8 @@ mod tests {
         let q = Mat::from_fn(1, 1, |_, _| 1.0);
         let r = Mat::from_fn(1, 1, |_, _| 1.0);
         assert!(care_initial(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None).is_none());
+        // the DARE: |A| = 2 > 1, B = 0
+        let a = Mat::from_fn(1, 1, |_, _| 2.0);
+        assert!(dare_initial(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None).is_none());
     }
 }
