@@ -68,32 +68,20 @@ pub(crate) fn care_initial(
     nt: Option<MatRef<'_, f64>>,
 ) -> Option<Mat<f64>> {
     let n = a.nrows();
-    let m = b.ncols();
     let nn = 2 * n;
-    let big = nn + m;
     // 1. the extended pencil M (L = diag(I, I, 0) is kept implicit)
-    let mut mx = Mat::<f64>::zeros(big, big);
+    let mut mx = shared_blocks(a, b, q, r, nt);
     for j in 0..n {
         for i in 0..n {
-            mx[(i, j)] = a[(i, j)];
-            mx[(n + i, j)] = -q[(i, j)];
             mx[(n + i, n + j)] = -a[(j, i)];
         }
     }
-    for j in 0..m {
+    for j in 0..b.ncols() {
         for i in 0..n {
-            mx[(i, nn + j)] = b[(i, j)];
             mx[(nn + j, n + i)] = b[(i, j)];
-            if let Some(nt) = nt {
-                mx[(n + i, nn + j)] = -nt[(j, i)];
-                mx[(nn + j, i)] = nt[(j, i)];
-            }
-        }
-        for i in 0..m {
-            mx[(nn + i, nn + j)] = r[(i, j)];
         }
     }
-    deflating_solution(mx, None, n, m)
+    deflating_solution(mx, None, n, b.ncols())
 }
 
 /// X₀ of the DARE AᵀXA − X − (AᵀXB + N)(R + BᵀXB)⁻¹(BᵀXA + Nᵀ) + Q = 0 from the extended
@@ -112,12 +100,10 @@ pub(crate) fn dare_initial(
     let big = nn + m;
     // M = [A 0 B; −Q I −N; Nᵀ 0 R], and L's first 2n columns [I 0; 0 Aᵀ; 0 −Bᵀ] (its last m
     // are zero)
-    let mut mx = Mat::<f64>::zeros(big, big);
+    let mut mx = shared_blocks(a, b, q, r, nt);
     let mut lx = Mat::<f64>::zeros(big, nn);
     for j in 0..n {
         for i in 0..n {
-            mx[(i, j)] = a[(i, j)];
-            mx[(n + i, j)] = -q[(i, j)];
             lx[(n + i, n + j)] = a[(j, i)];
         }
         mx[(n + j, n + j)] = 1.0;
@@ -125,8 +111,34 @@ pub(crate) fn dare_initial(
     }
     for j in 0..m {
         for i in 0..n {
-            mx[(i, nn + j)] = b[(i, j)];
             lx[(nn + j, n + i)] = -b[(i, j)];
+        }
+    }
+    deflating_solution(mx, Some(lx), n, m)
+}
+
+/// The blocks the CARE's and the DARE's M share, [A · B; −Q · −N; Nᵀ · R] (order 2n + m; the
+/// middle block column is left zero for the caller).
+fn shared_blocks(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    nt: Option<MatRef<'_, f64>>,
+) -> Mat<f64> {
+    let n = a.nrows();
+    let m = b.ncols();
+    let nn = 2 * n;
+    let mut mx = Mat::<f64>::zeros(nn + m, nn + m);
+    for j in 0..n {
+        for i in 0..n {
+            mx[(i, j)] = a[(i, j)];
+            mx[(n + i, j)] = -q[(i, j)];
+        }
+    }
+    for j in 0..m {
+        for i in 0..n {
+            mx[(i, nn + j)] = b[(i, j)];
             if let Some(nt) = nt {
                 mx[(n + i, nn + j)] = -nt[(j, i)];
                 mx[(nn + j, i)] = nt[(j, i)];
@@ -136,7 +148,7 @@ pub(crate) fn dare_initial(
             mx[(nn + i, nn + j)] = r[(i, j)];
         }
     }
-    deflating_solution(mx, Some(lx), n, m)
+    mx
 }
 
 /// Steps 2–5 (module docs) on the extended pencil M − λL of order 2n + m: `lx` holds L's first
@@ -355,6 +367,15 @@ mod tests {
         )
     }
 
+    /// A cross term N small enough that [Q N; Nᵀ R] ⪰ 0 for the random problems (Q ⪰ 10⁻²I and
+    /// R ⪰ I, so ‖N‖₂ < 0.1 suffices; here |Nᵢⱼ| ≤ 0.025/√n, so ‖N‖₂ ≤ ‖N‖_F ≤ 0.025·√m < 0.1
+    /// for the m ≤ 10 used).
+    fn cross_term(n: usize, m: usize) -> Mat<f64> {
+        Mat::from_fn(n, m, |i, j| {
+            0.05 * (((3 * i + 7 * j) % 11) as f64 / 11.0 - 0.5) / (n as f64).sqrt()
+        })
+    }
+
     /// ‖X_QZ − X_sign‖_F/‖X_sign‖_F, and the unit n·ε·κ of the sign route's condition estimate.
     fn difference(x0: &Mat<f64>, sol: &RiccatiSolution) -> (f64, f64) {
         let n = x0.nrows() as f64;
@@ -400,10 +421,7 @@ mod tests {
         let s = RiccatiSettings::default();
         for (n, m, seed) in [(4usize, 2usize, 1u64), (9, 3, 2), (17, 3, 3)] {
             let p = random_care(n, m, seed);
-            // N small enough that [Q N; Nᵀ R] ⪰ 0: Q ⪰ 10⁻²I and R ⪰ I, so ‖N‖₂ < 0.1 suffices
-            let nm = Mat::from_fn(n, m, |i, j| {
-                0.05 * (((3 * i + 7 * j) % 11) as f64 / 11.0 - 0.5) / (n as f64).sqrt()
-            });
+            let nm = cross_term(n, m);
             let (sol, x0) = both(&p, Some(&nm), &s);
             let sol = sol.expect("solvable");
             let x0 = x0.expect("the QZ route solves it");
@@ -490,10 +508,7 @@ mod tests {
             for m in [1, n.div_ceil(3)] {
                 for seed in 0..3u64 {
                     let p = random_dare(n, m, 200 * n as u64 + seed);
-                    // N as in the CARE test: [Q N; Nᵀ R] ⪰ 0 (Q ⪰ 10⁻²I, R ⪰ I, ‖N‖₂ < 0.1)
-                    let nm = Mat::from_fn(n, m, |i, j| {
-                        0.05 * (((3 * i + 7 * j) % 11) as f64 / 11.0 - 0.5) / (n as f64).sqrt()
-                    });
+                    let nm = cross_term(n, m);
                     for cross in [None, Some(&nm)] {
                         let (sol, x0) = both_dare(&p, cross, &s);
                         let sol = sol.expect("the sign route solves a generic random DARE");
@@ -543,7 +558,10 @@ mod tests {
             assert!(err <= bound, "{}: {err:e} > {bound:e}", p.id);
             compared += 1;
         }
-        assert!(compared >= 13, "only {compared} DAREX cases compared");
+        assert_eq!(
+            compared, DAREX_COUNT,
+            "only {compared} DAREX cases compared"
+        );
     }
 
     /// A problem with no stabilising solution gives no X: A = 1 (unstable), B = 0.
