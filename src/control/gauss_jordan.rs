@@ -14,12 +14,14 @@
 //! W⁻¹[k, p_j] = T[p_k, j], and |det W| = Π |π_k|. No rows are moved: the permutation is only
 //! a relabelling at the end. The result is symmetrised, (X + Xᵀ)/2, because W is.
 //!
-//! Cost 2n³ flops, twice an LDLᵀ inverse's, but every step is one rank-1 update of the whole
+//! Cost 2n³ flops, twice an LDLᵀ inverse's, but every step is a rank-1 update of the whole
 //! table, column by column, one fused multiply–add per entry: at order 34 it runs at about
 //! twice the speed of the Bunch–Kaufman inverse (`symmetric_inverse.rs`, whose pivoting and
-//! triangular solves are bound by overhead, not flops), measured 9.5 → 5.3 µs. It loses above
-//! order about 80, where the table leaves the level-1 cache (measured: order 96, 151 µs against
-//! 128 µs).
+//! triangular solves are bound by overhead, not flops), measured 9.5 → 5.3 µs. The steps are
+//! taken in pairs, each column loaded and stored once for both with the same operations in the
+//! same order ([`sweep2`]: the same bits; the table's loads and stores halved, measured 5.9 →
+//! 5.2 µs at order 34 on an AMD EPYC with AVX2). It loses above order about 80, where the table
+//! leaves the level-1 cache (measured: order 96, 151 µs against 128 µs).
 //!
 //! Accuracy: Gauss–Jordan elimination with partial pivoting is forward stable but not backward
 //! stable in general (Higham, §14.4), so the tests below measure both residuals, ‖WX − I‖ and
@@ -28,10 +30,13 @@
 //!
 //! The table's columns are padded to a multiple of the vector width and the table starts on a
 //! 64-byte boundary (with the allocator's 16-byte alignment, vector loads and stores split
-//! across cache lines: measured 8.2 → 6.3 µs). Kernels: AVX-512 (eight lanes), AVX2 (four)
-//! through pulp's runtime dispatch, or plain arrays; each entry receives the same correctly
-//! rounded operations in the same order in all three (fused multiply–adds, `f64::mul_add` in
-//! the portable build), so all give the same bits (a test).
+//! across cache lines: measured 8.2 → 6.3 µs). Kernels: AVX2 (four lanes) through pulp's
+//! runtime dispatch, or plain arrays (an AVX-512 kernel on eight lanes, kept until the twelfth
+//! session, was the slower one on this machine's AMD EPYC, which runs 512-bit operations as two
+//! halves: 6.6 against 5.9 µs single-stepped, 5.5 against 5.2 µs paired); each entry receives
+//! the same correctly rounded operations in the same order in both (fused multiply–adds,
+//! `f64::mul_add` in the portable build), so both give the same bits, and those of the single
+//! steps above (tests).
 #![allow(clippy::needless_range_loop)]
 
 /// Largest order for which the sign iteration inverts by Gauss–Jordan (see the module docs;
@@ -62,15 +67,6 @@ pub(crate) fn inverse_logdet(
     assert_eq!(out.len(), n * n, "gauss_jordan: out is not n×n");
     #[cfg(target_arch = "x86_64")]
     {
-        if let Some(simd) = pulp::x86::V4::try_new() {
-            return simd.vectorize(Dispatched {
-                lanes: Avx512(simd),
-                w,
-                n,
-                ws,
-                out,
-            });
-        }
         if let Some(simd) = pulp::x86::V3::try_new() {
             return simd.vectorize(Dispatched {
                 lanes: Avx2(simd),
@@ -121,75 +117,89 @@ fn kernel<K: Lanes>(
         t[j * np..j * np + n].copy_from_slice(&w[j * n..(j + 1) * n]);
     }
     ws.c.clear();
-    ws.c.resize(2 * np, 0.0);
-    let (c, avail) = ws.c.split_at_mut(np);
+    ws.c.resize(3 * np, 0.0);
+    let (c1, rest) = ws.c.split_at_mut(np);
+    let (c2, avail) = rest.split_at_mut(np);
     avail[..n].fill(1.0);
     ws.rows.clear();
     ws.rows.resize(2 * n, 0);
     let (piv_row, inv_row) = ws.rows.split_at_mut(n);
-    // log|det W| = Σ log|π_k|, kept as m·2^e with m in [1, 2) (exact: the pivots' significands
-    // multiplied, rounded once per step) and one logarithm at the end; subnormal pivots apart
-    let (mut m, mut e, mut log_subnormal) = (1.0f64, 0i64, 0.0f64);
-    for k in 0..n {
-        // the pivot: the largest |T[i, k]|·avail[i] (avail = 1 for rows not yet exchanged,
-        // 0 for the others and the padding), then the first row attaining it
-        let col = &t[k * np..(k + 1) * np];
-        let mut mx = lanes.splat(0.0);
-        for (&v, &a) in lanes.cast(col).iter().zip(lanes.cast(avail)) {
-            mx = lanes.max(mx, lanes.abs_mul(v, a));
-        }
-        let best = lanes.reduce_max(mx);
-        if !(best > 0.0 && best.is_finite()) {
-            return None;
-        }
-        let p = (0..n).find(|&i| col[i].abs() * avail[i] == best)?;
-        let pv = col[p];
+    let mut det = LogDet::default();
+    // the steps in pairs (k, k + 1): column k + 1 takes step k, gives the second pivot, and
+    // then every other column takes both steps while loaded once (see `sweep2`)
+    let mut k = 0;
+    while k < n {
+        let p = pivot(lanes, &t[k * np..(k + 1) * np], avail, n)?;
+        let pv = t[p + k * np];
         avail[p] = 0.0;
         piv_row[k] = p;
         inv_row[p] = k;
-        let bits = pv.abs().to_bits();
-        let biased = (bits >> 52) as i64;
-        if biased == 0 {
-            log_subnormal += pv.abs().ln();
-        } else {
-            m *= f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
-            e += biased - 1023;
-            if m >= 2.0 {
-                m *= 0.5;
-                e += 1;
+        det.push(pv);
+        let r1 = 1.0 / pv;
+        c1.copy_from_slice(&t[k * np..(k + 1) * np]);
+        c1[p] = 0.0;
+        if k + 1 == n {
+            // a last single step: T[·, j] += g·c with g = −T[p, j]/π, then T[p, j] = g
+            for (j, cj) in t.chunks_exact_mut(np).enumerate() {
+                if j != k {
+                    axpy_step(lanes, cj, p, r1, lanes.cast(c1));
+                }
             }
+            finish_column(lanes, &mut t[k * np..(k + 1) * np], p, r1, c1);
+            break;
         }
-        let rinv = 1.0 / pv;
-        c.copy_from_slice(col);
-        c[p] = 0.0;
-        let cv = lanes.cast(c);
-        // columns j ≠ k: T[·, j] += g·c with g = −T[p, j]/π, then T[p, j] = g (c[p] = 0)
-        match cv.len() {
-            1 => sweep::<K, 1>(lanes, t, np, k, p, rinv, cv),
-            2 => sweep::<K, 2>(lanes, t, np, k, p, rinv, cv),
-            3 => sweep::<K, 3>(lanes, t, np, k, p, rinv, cv),
-            4 => sweep::<K, 4>(lanes, t, np, k, p, rinv, cv),
-            5 => sweep::<K, 5>(lanes, t, np, k, p, rinv, cv),
-            6 => sweep::<K, 6>(lanes, t, np, k, p, rinv, cv),
-            7 => sweep::<K, 7>(lanes, t, np, k, p, rinv, cv),
-            8 => sweep::<K, 8>(lanes, t, np, k, p, rinv, cv),
-            9 => sweep::<K, 9>(lanes, t, np, k, p, rinv, cv),
-            10 => sweep::<K, 10>(lanes, t, np, k, p, rinv, cv),
-            11 => sweep::<K, 11>(lanes, t, np, k, p, rinv, cv),
-            12 => sweep::<K, 12>(lanes, t, np, k, p, rinv, cv),
-            13 => sweep::<K, 13>(lanes, t, np, k, p, rinv, cv),
-            14 => sweep::<K, 14>(lanes, t, np, k, p, rinv, cv),
-            15 => sweep::<K, 15>(lanes, t, np, k, p, rinv, cv),
-            16 => sweep::<K, 16>(lanes, t, np, k, p, rinv, cv),
-            _ => sweep_any(lanes, t, np, k, p, rinv, cv),
-        }
-        // column k: T[·, k] = c/π, T[p, k] = 1/π
+        // step k on column k + 1 alone, then its pivot
+        axpy_step(
+            lanes,
+            &mut t[(k + 1) * np..(k + 2) * np],
+            p,
+            r1,
+            lanes.cast(c1),
+        );
+        let q = pivot(lanes, &t[(k + 1) * np..(k + 2) * np], avail, n)?;
+        let qv = t[q + (k + 1) * np];
+        avail[q] = 0.0;
+        piv_row[k + 1] = q;
+        inv_row[q] = k + 1;
+        det.push(qv);
+        let r2 = 1.0 / qv;
+        c2.copy_from_slice(&t[(k + 1) * np..(k + 2) * np]);
+        c2[q] = 0.0;
+        // column k: step k's result c₁/π₁ (T[p, k] = 1/π₁), then step k + 1 on it
         let ck = &mut t[k * np..(k + 1) * np];
-        let rv = lanes.splat(rinv);
-        for (v, &cc) in lanes.cast_mut(ck).iter_mut().zip(cv) {
-            *v = lanes.mul(cc, rv);
+        finish_column(lanes, ck, p, r1, c1);
+        axpy_step(lanes, ck, q, r2, lanes.cast(c2));
+        let pair = Pair {
+            k,
+            p,
+            q,
+            r1,
+            r2,
+            c1q: c1[q],
+            c2p: c2[p],
+        };
+        let (v1, v2) = (lanes.cast(c1), lanes.cast(c2));
+        match v1.len() {
+            1 => sweep2::<K, 1>(lanes, t, np, &pair, v1, v2),
+            2 => sweep2::<K, 2>(lanes, t, np, &pair, v1, v2),
+            3 => sweep2::<K, 3>(lanes, t, np, &pair, v1, v2),
+            4 => sweep2::<K, 4>(lanes, t, np, &pair, v1, v2),
+            5 => sweep2::<K, 5>(lanes, t, np, &pair, v1, v2),
+            6 => sweep2::<K, 6>(lanes, t, np, &pair, v1, v2),
+            7 => sweep2::<K, 7>(lanes, t, np, &pair, v1, v2),
+            8 => sweep2::<K, 8>(lanes, t, np, &pair, v1, v2),
+            9 => sweep2::<K, 9>(lanes, t, np, &pair, v1, v2),
+            10 => sweep2::<K, 10>(lanes, t, np, &pair, v1, v2),
+            11 => sweep2::<K, 11>(lanes, t, np, &pair, v1, v2),
+            12 => sweep2::<K, 12>(lanes, t, np, &pair, v1, v2),
+            13 => sweep2::<K, 13>(lanes, t, np, &pair, v1, v2),
+            14 => sweep2::<K, 14>(lanes, t, np, &pair, v1, v2),
+            15 => sweep2::<K, 15>(lanes, t, np, &pair, v1, v2),
+            16 => sweep2::<K, 16>(lanes, t, np, &pair, v1, v2),
+            _ => sweep2_any(lanes, t, np, &pair, v1, v2),
         }
-        ck[p] = rinv;
+        finish_column(lanes, &mut t[(k + 1) * np..(k + 2) * np], q, r2, c2);
+        k += 2;
     }
     // W⁻¹[r, s] = T[p(r), q(s)] with q = p⁻¹, symmetrised (the diagonal is exact: (x + x)/2)
     for s in 0..n {
@@ -202,62 +212,158 @@ fn kernel<K: Lanes>(
         }
     }
     if out.iter().all(|v| v.is_finite()) {
-        Some(m.ln() + e as f64 * std::f64::consts::LN_2 + log_subnormal)
+        Some(det.value())
     } else {
         None
     }
 }
 
-/// The rank-1 update of every column j ≠ k with the pivot column's NB vectors held in
-/// registers (NB = padded order / lanes, at most 16: order 64 on four lanes).
+/// The first row attaining the largest |T[i, k]|·avail[i] of the column `col` (avail = 1 for
+/// the rows not yet exchanged, 0 for the others and the padding); `None` when that is zero or
+/// not finite.
 #[inline(always)]
-fn sweep<K: Lanes, const NB: usize>(
-    lanes: K,
-    t: &mut [f64],
-    np: usize,
-    k: usize,
-    p: usize,
-    rinv: f64,
-    cv: &[K::V],
-) {
-    let cv: [K::V; NB] = std::array::from_fn(|b| cv[b]);
-    for (j, cj) in t.chunks_exact_mut(np).enumerate() {
-        if j == k {
-            continue;
+fn pivot<K: Lanes>(lanes: K, col: &[f64], avail: &[f64], n: usize) -> Option<usize> {
+    let mut mx = lanes.splat(0.0);
+    for (&v, &a) in lanes.cast(col).iter().zip(lanes.cast(avail)) {
+        mx = lanes.max(mx, lanes.abs_mul(v, a));
+    }
+    let best = lanes.reduce_max(mx);
+    if !(best > 0.0 && best.is_finite()) {
+        return None;
+    }
+    (0..n).find(|&i| col[i].abs() * avail[i] == best)
+}
+
+/// log|det W| = Σ log|π_k|, kept as m·2^e with m in [1, 2) (exact: the pivots' significands
+/// multiplied, rounded once per step) and one logarithm at the end (34 `ln` calls were 5 % of
+/// the inverse); subnormal pivots apart.
+struct LogDet {
+    m: f64,
+    e: i64,
+    subnormal: f64,
+}
+
+impl Default for LogDet {
+    fn default() -> Self {
+        Self {
+            m: 1.0,
+            e: 0,
+            subnormal: 0.0,
         }
-        let g = -cj[p] * rinv;
-        let gv = lanes.splat(g);
-        let vs = lanes.cast_mut(cj);
-        for b in 0..NB {
-            vs[b] = lanes.mul_add(gv, cv[b], vs[b]);
-        }
-        cj[p] = g;
     }
 }
 
-/// [`sweep`] for any number of vectors per column (orders above 64 on four lanes; the sign
-/// iteration uses the inverse only up to [`MAX_ORDER`], but the kernel is correct at any
-/// order, and the same operations give the same bits).
+impl LogDet {
+    #[inline(always)]
+    fn push(&mut self, pv: f64) {
+        let bits = pv.abs().to_bits();
+        let biased = (bits >> 52) as i64;
+        if biased == 0 {
+            self.subnormal += pv.abs().ln();
+        } else {
+            self.m *= f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+            self.e += biased - 1023;
+            if self.m >= 2.0 {
+                self.m *= 0.5;
+                self.e += 1;
+            }
+        }
+    }
+
+    fn value(&self) -> f64 {
+        self.m.ln() + self.e as f64 * std::f64::consts::LN_2 + self.subnormal
+    }
+}
+
+/// One step on one column `cj` ≠ k: cj += g·c with g = −cj[p]/π (`rinv` = 1/π; c[p] = 0), then
+/// cj[p] = g.
 #[inline(always)]
-fn sweep_any<K: Lanes>(
+fn axpy_step<K: Lanes>(lanes: K, cj: &mut [f64], p: usize, rinv: f64, cv: &[K::V]) {
+    let g = -cj[p] * rinv;
+    let gv = lanes.splat(g);
+    for (v, &c) in lanes.cast_mut(cj).iter_mut().zip(cv) {
+        *v = lanes.mul_add(gv, c, *v);
+    }
+    cj[p] = g;
+}
+
+/// The pivot column's own result: T[·, k] = c/π, T[p, k] = 1/π.
+#[inline(always)]
+fn finish_column<K: Lanes>(lanes: K, ck: &mut [f64], p: usize, rinv: f64, c: &[f64]) {
+    let rv = lanes.splat(rinv);
+    for (v, &cc) in lanes.cast_mut(ck).iter_mut().zip(lanes.cast(c)) {
+        *v = lanes.mul(cc, rv);
+    }
+    ck[p] = rinv;
+}
+
+/// Steps k and k + 1: pivot rows p and q, reciprocal pivots r1 and r2, and the entries
+/// c₁[q] and c₂[p] of their columns (c₁ = T[·, k] before step k, c₂ = T[·, k + 1] after it,
+/// each with its pivot entry zeroed).
+struct Pair {
+    k: usize,
+    p: usize,
+    q: usize,
+    r1: f64,
+    r2: f64,
+    c1q: f64,
+    c2p: f64,
+}
+
+/// Steps k and k + 1 on every column j ∉ {k, k + 1}, each column loaded and stored once with
+/// both pivot columns' NB vectors in registers (NB = padded order / lanes, at most 16: order
+/// 64 on four lanes). Every entry receives the single steps' operations in their order, so the
+/// bits are those of two single steps: step k gives g₁ = −T[p, j]/π₁, T[q, j] ← T[q, j] +
+/// g₁·c₁[q] (the scalar `y`, one fused multiply–add as in the vector lane) and T[p, j] ← g₁;
+/// step k + 1 gives g₂ = −y/π₂, T[p, j] ← g₁ + g₂·c₂[p] and T[q, j] ← g₂. The vector lanes
+/// p and q receive other values and are overwritten with these two (halving the table's loads
+/// and stores per step: measured at order 34 on AVX2, 5.9 → 5.2 µs).
+#[inline(always)]
+fn sweep2<K: Lanes, const NB: usize>(
     lanes: K,
     t: &mut [f64],
     np: usize,
-    k: usize,
-    p: usize,
-    rinv: f64,
-    cv: &[K::V],
+    s: &Pair,
+    c1: &[K::V],
+    c2: &[K::V],
 ) {
+    let c1: [K::V; NB] = std::array::from_fn(|b| c1[b]);
+    let c2: [K::V; NB] = std::array::from_fn(|b| c2[b]);
     for (j, cj) in t.chunks_exact_mut(np).enumerate() {
-        if j == k {
+        if j == s.k || j == s.k + 1 {
             continue;
         }
-        let g = -cj[p] * rinv;
-        let gv = lanes.splat(g);
-        for (v, &c) in lanes.cast_mut(cj).iter_mut().zip(cv) {
-            *v = lanes.mul_add(gv, c, *v);
+        let g1 = -cj[s.p] * s.r1;
+        let g2 = -g1.mul_add(s.c1q, cj[s.q]) * s.r2;
+        let tp = g2.mul_add(s.c2p, g1);
+        let (g1v, g2v) = (lanes.splat(g1), lanes.splat(g2));
+        let vs = lanes.cast_mut(cj);
+        for b in 0..NB {
+            vs[b] = lanes.mul_add(g2v, c2[b], lanes.mul_add(g1v, c1[b], vs[b]));
         }
-        cj[p] = g;
+        cj[s.p] = tp;
+        cj[s.q] = g2;
+    }
+}
+
+/// [`sweep2`] for any number of vectors per column (orders above 64 on four lanes; the sign
+/// iteration uses the inverse only up to [`MAX_ORDER`], but the kernel is correct at any
+/// order, and the same operations give the same bits).
+#[inline(always)]
+fn sweep2_any<K: Lanes>(lanes: K, t: &mut [f64], np: usize, s: &Pair, c1: &[K::V], c2: &[K::V]) {
+    for (j, cj) in t.chunks_exact_mut(np).enumerate() {
+        if j == s.k || j == s.k + 1 {
+            continue;
+        }
+        let g1 = -cj[s.p] * s.r1;
+        let g2 = -g1.mul_add(s.c1q, cj[s.q]) * s.r2;
+        let tp = g2.mul_add(s.c2p, g1);
+        let (g1v, g2v) = (lanes.splat(g1), lanes.splat(g2));
+        for ((v, &a), &b) in lanes.cast_mut(cj).iter_mut().zip(c1).zip(c2) {
+            *v = lanes.mul_add(g2v, b, lanes.mul_add(g1v, a, *v));
+        }
+        cj[s.p] = tp;
+        cj[s.q] = g2;
     }
 }
 
@@ -367,8 +473,6 @@ macro_rules! pulp_lanes {
 
 #[cfg(target_arch = "x86_64")]
 pulp_lanes!(Avx2, pulp::x86::V3, pulp::f64x4, 4);
-#[cfg(target_arch = "x86_64")]
-pulp_lanes!(Avx512, pulp::x86::V4, pulp::f64x8, 8);
 
 #[cfg(test)]
 mod tests {
@@ -477,8 +581,9 @@ mod tests {
         }
     }
 
-    /// Every kernel this machine can run gives the portable kernel's bits (AVX-512 and AVX2
-    /// pad the table to different widths; the operations per entry are the same).
+    /// The AVX2 kernel, where this machine has it, gives the portable kernel's bits (the same
+    /// operations per entry, on vectors; the orders cover odd and even step counts, one and
+    /// several vectors per column, and the any-width sweep above order 64).
     #[test]
     fn all_kernels_agree_bit_for_bit() {
         for (n, spread) in [
@@ -498,17 +603,6 @@ mod tests {
             let mut runs = Vec::new();
             #[cfg(target_arch = "x86_64")]
             {
-                if let Some(simd) = pulp::x86::V4::try_new() {
-                    let mut o = vec![0.0; n * n];
-                    let l = simd.vectorize(Dispatched {
-                        lanes: Avx512(simd),
-                        w: &w,
-                        n,
-                        ws: &mut ws,
-                        out: &mut o,
-                    });
-                    runs.push(("avx512", l, o));
-                }
                 if let Some(simd) = pulp::x86::V3::try_new() {
                     let mut o = vec![0.0; n * n];
                     let l = simd.vectorize(Dispatched {
@@ -524,6 +618,57 @@ mod tests {
             for (name, l, o) in runs {
                 assert_eq!(l, lw, "{name} n={n}");
                 assert_eq!(o, want, "{name} n={n}");
+            }
+        }
+    }
+    /// The paired steps give the bits of the single steps of the module docs, taken one at a
+    /// time on an unpadded table (this reference), at every order 1–70 (odd orders end on a
+    /// single step) on matrices graded by up to 10³.
+    #[test]
+    fn paired_steps_give_the_single_steps_bits() {
+        fn reference(w: &[f64], n: usize) -> Option<Vec<f64>> {
+            let mut t = w.to_vec();
+            let mut avail = vec![true; n];
+            let (mut piv, mut inv) = (vec![0; n], vec![0; n]);
+            for k in 0..n {
+                let best = (0..n)
+                    .filter(|&i| avail[i])
+                    .map(|i| t[i + k * n].abs())
+                    .fold(0.0, f64::max);
+                let p = (0..n).find(|&i| avail[i] && t[i + k * n].abs() == best)?;
+                let rinv = 1.0 / t[p + k * n];
+                (avail[p], piv[k], inv[p]) = (false, p, k);
+                let c: Vec<f64> = (0..n)
+                    .map(|i| if i == p { 0.0 } else { t[i + k * n] })
+                    .collect();
+                for j in (0..n).filter(|&j| j != k) {
+                    let g = -t[p + j * n] * rinv;
+                    for i in 0..n {
+                        t[i + j * n] = g.mul_add(c[i], t[i + j * n]);
+                    }
+                    t[p + j * n] = g;
+                }
+                for i in 0..n {
+                    t[i + k * n] = c[i] * rinv;
+                }
+                t[p + k * n] = rinv;
+            }
+            let mut out = vec![0.0; n * n];
+            for s in 0..n {
+                for r in 0..n {
+                    out[r + s * n] = 0.5 * (t[piv[r] + inv[s] * n] + t[piv[s] + inv[r] * n]);
+                }
+            }
+            Some(out)
+        }
+        let mut ws = Workspace::default();
+        for n in 1..=70usize {
+            for seed in 1..4u64 {
+                let w = random_sym(n, seed, 3.0, false);
+                let want = reference(&w, n).expect("regular");
+                let mut out = vec![0.0; n * n];
+                inverse_logdet(&w, n, &mut ws, &mut out).expect("regular");
+                assert_eq!(out, want, "n={n} seed={seed}");
             }
         }
     }
