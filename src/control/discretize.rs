@@ -12,6 +12,7 @@
 #![allow(non_snake_case)]
 
 use super::error::{check_finite, check_shape, ControlError};
+use super::product::mm;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 
@@ -69,9 +70,9 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
     let f = 0.5f64.powi(s);
     let a = Mat::from_fn(n, n, |i, j| f * a[(i, j)]);
     let b = &PADE13;
-    let a2 = &a * &a;
-    let a4 = &a2 * &a2;
-    let a6 = &a4 * &a2;
+    let a2 = mm(a.as_ref(), a.as_ref());
+    let a4 = mm(a2.as_ref(), a2.as_ref());
+    let a6 = mm(a4.as_ref(), a2.as_ref());
     let u_in = lin(
         &[
             (b[13], a6.as_ref()),
@@ -90,7 +91,10 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
         n,
         b[1],
     );
-    let u = &a * (&a6 * &u_in + &u_tail);
+    let u = mm(
+        a.as_ref(),
+        (mm(a6.as_ref(), u_in.as_ref()) + &u_tail).as_ref(),
+    );
     let v_in = lin(
         &[
             (b[12], a6.as_ref()),
@@ -109,12 +113,12 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
         n,
         b[0],
     );
-    let v = &a6 * &v_in + &v_tail;
+    let v = mm(a6.as_ref(), v_in.as_ref()) + &v_tail;
     let p = &v + &u;
     let q = &v - &u;
     let mut r = q.partial_piv_lu().solve(&p);
     for _ in 0..s {
-        r = &r * &r;
+        r = mm(r.as_ref(), r.as_ref());
     }
     for j in 0..n {
         for i in 0..n {
@@ -215,7 +219,7 @@ pub fn sampled_lqr_weights(
     let e = expm(c.as_ref())?;
     let e12 = e.as_ref().submatrix(0, k, k, k);
     let e22 = e.as_ref().submatrix(k, k, k, k);
-    let wd = e22.transpose() * e12;
+    let wd = mm(e22.transpose(), e12);
     let wd = Mat::from_fn(k, k, |i, j| 0.5 * (wd[(i, j)] + wd[(j, i)]));
     let qd = wd.as_ref().submatrix(0, 0, n, n).to_owned();
     let nd = wd.as_ref().submatrix(0, n, n, m).to_owned();

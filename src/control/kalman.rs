@@ -8,6 +8,7 @@
 #![allow(non_snake_case)]
 
 use super::error::ControlError;
+use super::product::mm;
 use super::riccati::{solve_care, Certificate, RiccatiSettings};
 use faer::{Mat, MatRef};
 
@@ -151,15 +152,15 @@ pub fn dkalman(
     )?;
     let ps = &sol.x;
     // M̃ = P̃ C̃ᵀ (C̃ P̃ C̃ᵀ + R̃)⁻¹ with C̃ = ctᵀ
-    let cp = ct.transpose() * ps;
-    let s = &cp * &ct + &rs;
+    let cp = mm(ct.transpose(), ps.as_ref());
+    let s = mm(cp.as_ref(), ct.as_ref()) + &rs;
     use faer::linalg::solvers::Solve;
     let mt_t = s.partial_piv_lu().solve(&cp); // (p×n) = M̃ᵀ
     let m = Mat::from_fn(n, p, |i, j| mt_t[(j, i)] * t[i] / sv[j]);
     let pm = Mat::from_fn(n, n, |i, j| ps[(i, j)] * t[i] * t[j]);
-    let mcp = &m * c * &pm;
+    let mcp = mm(mm(m.as_ref(), c).as_ref(), pm.as_ref());
     let p_filtered = Mat::from_fn(n, n, |i, j| pm[(i, j)] - 0.5 * (mcp[(i, j)] + mcp[(j, i)]));
-    let l = phi * &m;
+    let l = mm(phi, m.as_ref());
     Ok(DiscreteKalman {
         m,
         l,

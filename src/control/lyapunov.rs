@@ -31,6 +31,7 @@
 
 use super::error::{check_finite, check_shape, ControlError};
 use super::householder::dot;
+use super::product::mm;
 use faer::{Mat, MatRef};
 
 /// A real Schur decomposition `M = U T Uᵀ` with its diagonal block structure.
@@ -911,7 +912,7 @@ impl LyapunovOperator {
         let n = self.t.n;
         check_shape("C", c, n, n)?;
         let u = self.schur.u.as_ref();
-        Ok(u.transpose() * c * u)
+        Ok(mm(mm(u.transpose(), c).as_ref(), u))
     }
 
     /// Solve the equation in the Schur basis, `Tᵀ Y + Y T = C̃` (continuous) or `Tᵀ Y T − Y = C̃`
@@ -1070,7 +1071,7 @@ pub fn sylvester(
     check_finite("C", c)?;
     let sa = RealSchur::new(a)?;
     let sb = RealSchur::new(b)?;
-    let ct = sa.u.transpose() * c * &sb.u;
+    let ct = mm(mm(sa.u.transpose(), c).as_ref(), sb.u.as_ref());
     let y = block_solve(
         Kind::Sylvester,
         &Dense::from_mat(sa.t.as_ref()),

@@ -283,6 +283,7 @@ pub mod kalman;
 pub mod lyapunov;
 #[cfg(test)]
 mod pencil;
+mod product;
 pub mod riccati;
 mod schur;
 mod sign_pass;

@@ -4,6 +4,7 @@
 
 use super::error::{check_finite, check_shape, ControlError};
 use super::lyapunov::{LyapunovOperator, RealSchur};
+use super::product::{matmul, mm};
 use super::{gauss_jordan, sign_pass, symmetric_inverse};
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{c64, Mat, MatRef, Side};
@@ -474,14 +475,6 @@ pub(crate) fn par_for(n: usize) -> faer::Par {
     }
 }
 
-/// Dense product with explicit parallelism (see [`par_for`]).
-fn mm(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
-    let mut c = Mat::<f64>::zeros(a.nrows(), b.ncols());
-    let n = a.nrows().max(a.ncols()).max(b.ncols());
-    faer::linalg::matmul::matmul(c.as_mut(), faer::Accum::Replace, a, b, 1.0, par_for(n));
-    c
-}
-
 /// Inverse by LU with partial pivoting and log|det|, with explicit parallelism. `None` when a
 /// pivot is zero or the result is not finite.
 fn lu_inverse_logdet(w: MatRef<'_, f64>, par: faer::Par) -> Option<(Mat<f64>, f64)> {
@@ -702,9 +695,8 @@ fn newton_schulz_step(
         }
     }
     let pj = MatRef::from_column_major_slice(pj, nn, nn);
-    faer::linalg::matmul::matmul(
+    matmul(
         faer::MatMut::from_column_major_slice_mut(m1, nn, nn),
-        faer::Accum::Replace,
         pj,
         pj,
         1.0,
@@ -731,9 +723,8 @@ fn newton_schulz_step(
     if dist.is_nan() || dist.sqrt() > 0.25 {
         return false;
     }
-    faer::linalg::matmul::matmul(
+    matmul(
         faer::MatMut::from_column_major_slice_mut(v, nn, nn),
-        faer::Accum::Replace,
         MatRef::from_column_major_slice(m1, nn, nn),
         wm,
         -0.5,
@@ -1548,7 +1539,7 @@ fn separation_ratio(z: MatRef<'_, f64>, corr: MatRef<'_, f64>) -> Result<f64, Co
     let sq = Mat::from_fn(zs.nrows(), zs.ncols(), |i, j| {
         v[(i, j)] * lam[j].max(0.0).sqrt()
     });
-    let m = sym((sq.transpose() * &e * &sq).as_ref());
+    let m = sym(mm(mm(sq.transpose(), e.as_ref()).as_ref(), sq.as_ref()).as_ref());
     let ev = m
         .self_adjoint_eigenvalues(Side::Lower)
         .map_err(|_| ControlError::NoConvergence {
