@@ -12,6 +12,12 @@
 //! against nalgebra's 27 µs), it scales tiny and huge matrices first as LAPACK's DGEES does,
 //! and it returns `None` when the iteration does not converge, so the caller can fall back. It
 //! works on two column-major buffers.
+//!
+//! The bulge reflectors' updates of contiguous columns (the rows of H and of Z) are explicit
+//! AVX2 vectors under pulp's dispatch ([`Rows`]): LLVM had left those loops scalar. Each
+//! operation is rounded as written (no fused multiply–adds), so the vector and the portable
+//! kernels give the same bits (a test), and these the same as before (measured at n = 17 on
+//! the closed loop of the random CARE benchmark: 24.4 → 20.5 µs).
 #![allow(clippy::needless_range_loop)]
 
 use super::householder::{pythag, reflector, reflector_short};
@@ -24,15 +30,16 @@ pub(crate) fn real_schur(m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
     assert_eq!(m.len(), n * n, "real_schur: m is not n×n");
     #[cfg(target_arch = "x86_64")]
     if let Some(simd) = pulp::x86::V3::try_new() {
-        return simd.vectorize(Dispatched { m, n });
+        return simd.vectorize(Dispatched { simd, m, n });
     }
-    real_schur_generic(m, n)
+    real_schur_generic(Scalar, m, n)
 }
 
 /// [`real_schur`] under pulp's AVX2 dispatch (a named call forced inline, see
 /// `symmetric_inverse`).
 #[cfg(target_arch = "x86_64")]
 struct Dispatched<'a> {
+    simd: pulp::x86::V3,
     m: &'a [f64],
     n: usize,
 }
@@ -42,12 +49,12 @@ impl pulp::NullaryFnOnce for Dispatched<'_> {
     type Output = Option<(Vec<f64>, Vec<f64>)>;
     #[inline(always)]
     fn call(self) -> Self::Output {
-        real_schur_generic(self.m, self.n)
+        real_schur_generic(Avx2(self.simd), self.m, self.n)
     }
 }
 
 #[inline(always)]
-fn real_schur_generic(m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
+fn real_schur_generic<R: Rows>(ops: R, m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
     // as LAPACK's DGEES: a matrix whose largest entry lies outside [√safmin/ε, ε/√safmin] is
     // scaled into that range first (by a power of two, exactly), since the deflation test
     // treats subdiagonal entries below safmin·n/ε as zero (review: at 1e-300 the form was
@@ -66,7 +73,7 @@ fn real_schur_generic(m: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
         z[i + i * n] = 1.0;
     }
     hessenberg(&mut h, &mut z, n);
-    francis(&mut h, &mut z, n)?;
+    francis(ops, &mut h, &mut z, n)?;
     if scale != 1.0 {
         for v in h.iter_mut() {
             *v /= scale;
@@ -138,7 +145,7 @@ fn rot(x: f64, y: f64, c: f64, s: f64) -> (f64, f64) {
 /// The implicit double-shift QR iteration on the Hessenberg `h`, accumulating into `z`
 /// (DLAHQR with WANTT and WANTZ, ILO = 1, IHI = N).
 #[inline(always)]
-fn francis(h: &mut [f64], z: &mut [f64], n: usize) -> Option<()> {
+fn francis<R: Rows>(ops: R, h: &mut [f64], z: &mut [f64], n: usize) -> Option<()> {
     if n == 0 {
         return Some(());
     }
@@ -303,16 +310,12 @@ fn francis(h: &mut [f64], z: &mut [f64], n: usize) -> Option<()> {
                         };
                         let (c0, rest) = mat[k * n..(k + 3) * n].split_at_mut(n);
                         let (c1, c2) = rest.split_at_mut(n);
-                        for ((a, b), c) in c0[..rows]
-                            .iter_mut()
-                            .zip(c1[..rows].iter_mut())
-                            .zip(c2[..rows].iter_mut())
-                        {
-                            let sum = *a + v2 * *b + v3 * *c;
-                            *a -= sum * t1;
-                            *b -= sum * t2;
-                            *c -= sum * t3;
-                        }
+                        ops.three(
+                            &mut c0[..rows],
+                            &mut c1[..rows],
+                            &mut c2[..rows],
+                            [v2, v3, t1, t2, t3],
+                        );
                     }
                 } else if nr == 2 {
                     for col in h[k * n..].chunks_exact_mut(n) {
@@ -328,11 +331,7 @@ fn francis(h: &mut [f64], z: &mut [f64], n: usize) -> Option<()> {
                             (&mut *h, i + 1)
                         };
                         let (c0, c1) = mat[k * n..(k + 2) * n].split_at_mut(n);
-                        for (a, b) in c0[..rows].iter_mut().zip(c1[..rows].iter_mut()) {
-                            let sum = *a + v2 * *b;
-                            *a -= sum * t1;
-                            *b -= sum * t2;
-                        }
+                        ops.two(&mut c0[..rows], &mut c1[..rows], [v2, t1, t2]);
                     }
                 }
             }
@@ -468,6 +467,85 @@ fn standardise(a: f64, b: f64, c: f64, d: f64) -> (f64, f64, f64, f64, f64, f64)
     (a, b, c, d, cs, sn)
 }
 
+/// The bulge reflector applied to the rows of two or three columns (a ← a − s·t1, b ← b − s·t2,
+/// c ← c − s·t3 with s = a + v2·b + v3·c, each operation rounded as written: no fused
+/// multiply–adds, so every kernel gives the same bits).
+trait Rows: Copy {
+    fn three(self, c0: &mut [f64], c1: &mut [f64], c2: &mut [f64], p: [f64; 5]);
+    fn two(self, c0: &mut [f64], c1: &mut [f64], p: [f64; 3]);
+}
+
+#[derive(Clone, Copy)]
+struct Scalar;
+
+#[inline(always)]
+fn three_scalar(c0: &mut [f64], c1: &mut [f64], c2: &mut [f64], [v2, v3, t1, t2, t3]: [f64; 5]) {
+    for ((a, b), c) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+        let sum = *a + v2 * *b + v3 * *c;
+        *a -= sum * t1;
+        *b -= sum * t2;
+        *c -= sum * t3;
+    }
+}
+
+#[inline(always)]
+fn two_scalar(c0: &mut [f64], c1: &mut [f64], [v2, t1, t2]: [f64; 3]) {
+    for (a, b) in c0.iter_mut().zip(c1.iter_mut()) {
+        let sum = *a + v2 * *b;
+        *a -= sum * t1;
+        *b -= sum * t2;
+    }
+}
+
+impl Rows for Scalar {
+    #[inline(always)]
+    fn three(self, c0: &mut [f64], c1: &mut [f64], c2: &mut [f64], p: [f64; 5]) {
+        three_scalar(c0, c1, c2, p)
+    }
+    #[inline(always)]
+    fn two(self, c0: &mut [f64], c1: &mut [f64], p: [f64; 3]) {
+        two_scalar(c0, c1, p)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx2(pulp::x86::V3);
+
+#[cfg(target_arch = "x86_64")]
+impl Rows for Avx2 {
+    #[inline(always)]
+    fn three(self, c0: &mut [f64], c1: &mut [f64], c2: &mut [f64], p: [f64; 5]) {
+        use pulp::Simd;
+        let s = self.0;
+        let [v2, v3, t1, t2, t3] = p.map(|x| s.splat_f64s(x));
+        let (a, at) = pulp::x86::V3::as_mut_simd_f64s(c0);
+        let (b, bt) = pulp::x86::V3::as_mut_simd_f64s(c1);
+        let (c, ct) = pulp::x86::V3::as_mut_simd_f64s(c2);
+        for ((a, b), c) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
+            let sum = s.add_f64s(s.add_f64s(*a, s.mul_f64s(v2, *b)), s.mul_f64s(v3, *c));
+            *a = s.sub_f64s(*a, s.mul_f64s(sum, t1));
+            *b = s.sub_f64s(*b, s.mul_f64s(sum, t2));
+            *c = s.sub_f64s(*c, s.mul_f64s(sum, t3));
+        }
+        three_scalar(at, bt, ct, p)
+    }
+    #[inline(always)]
+    fn two(self, c0: &mut [f64], c1: &mut [f64], p: [f64; 3]) {
+        use pulp::Simd;
+        let s = self.0;
+        let [v2, t1, t2] = p.map(|x| s.splat_f64s(x));
+        let (a, at) = pulp::x86::V3::as_mut_simd_f64s(c0);
+        let (b, bt) = pulp::x86::V3::as_mut_simd_f64s(c1);
+        for (a, b) in a.iter_mut().zip(b.iter_mut()) {
+            let sum = s.add_f64s(*a, s.mul_f64s(v2, *b));
+            *a = s.sub_f64s(*a, s.mul_f64s(sum, t1));
+            *b = s.sub_f64s(*b, s.mul_f64s(sum, t2));
+        }
+        two_scalar(at, bt, p)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -548,6 +626,23 @@ mod tests {
                     "n={n} eigenvalue {x:?} vs faer {y:?} (bound {bound:e})"
                 );
             }
+        }
+    }
+
+    /// The AVX2 row updates give the portable kernel's bits (orders with and without a scalar
+    /// tail after the vectors of four).
+    #[test]
+    fn kernels_agree_bit_for_bit() {
+        let mut s = 5u64;
+        for n in [3usize, 4, 7, 17, 18, 33] {
+            let m: Vec<f64> = (0..n * n).map(|_| lcg(&mut s)).collect();
+            let want = real_schur_generic(Scalar, &m, n);
+            #[cfg(target_arch = "x86_64")]
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                let got = simd.vectorize(Dispatched { simd, m: &m, n });
+                assert_eq!(got, want, "n={n}");
+            }
+            assert!(want.is_some(), "n={n}");
         }
     }
 
