@@ -523,13 +523,12 @@ fn lu_inverse_logdet(w: MatRef<'_, f64>, par: faer::Par) -> Option<(Mat<f64>, f6
 ///
 /// The iterate lives in one contiguous column-major buffer, updated, symmetrised and measured in
 /// one pass per iteration.
-fn sign_of_hamiltonian(w0: Mat<f64>, max_iter: usize) -> Result<(Vec<f64>, usize), ControlError> {
-    let nn = w0.nrows();
-    let mut w: Vec<f64> = Vec::with_capacity(nn * nn);
-    for j in 0..nn {
-        w.extend_from_slice(w0.col_as_slice(j));
-    }
-    drop(w0);
+fn sign_of_hamiltonian(
+    mut w: Vec<f64>,
+    nn: usize,
+    max_iter: usize,
+) -> Result<(Vec<f64>, usize), ControlError> {
+    assert_eq!(w.len(), nn * nn, "sign_of_hamiltonian: W is not nn×nn");
     let mut v = vec![0.0; nn * nn];
     // W⁻¹ and the inverse's work space, reused across the iterations
     let mut vinv = vec![0.0; nn * nn];
@@ -1223,18 +1222,36 @@ fn scaling_factor(p: &Reduced) -> f64 {
 fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, ControlError> {
     let n = p.n;
     let sc = scaling_factor(p);
-    let gs = scaled(p.g.as_ref(), sc);
-    let qs = scaled(p.qt.as_ref(), 1.0 / sc);
-    // W = J H = [−Q −Aᵀ; −A G] for H = [A −G; −Q −Aᵀ]
-    let w0 = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
-        (true, true) => -qs[(i, j)],
-        (true, false) => -p.at[(j - n, i)],
-        (false, true) => -p.at[(i - n, j)],
-        (false, false) => gs[(i - n, j - n)],
-    });
-    let hnorm = fro(w0.as_ref());
+    // W = J H = [−Q −Aᵀ; −A G] for H = [A −G; −Q −Aᵀ], column-major, with Q/c and c·G
+    // (the scaled Q and G of `scaled`, the same roundings); by columns (an entry-wise closure
+    // with a branch per entry cost 2.2 µs at n = 17)
+    let nn = 2 * n;
+    let mut w0 = vec![0.0; nn * nn];
+    let rsc = 1.0 / sc;
+    for j in 0..n {
+        let (left, right) = w0.split_at_mut((n + j) * nn);
+        let (top, bottom) = left[j * nn..(j + 1) * nn].split_at_mut(n);
+        for ((t, b), (&q, &a)) in top
+            .iter_mut()
+            .zip(bottom.iter_mut())
+            .zip(p.qt.col(j).iter().zip(p.at.col(j).iter()))
+        {
+            *t = -(rsc * q);
+            *b = -a;
+        }
+        let (top, bottom) = right[..nn].split_at_mut(n);
+        for (i, t) in top.iter_mut().enumerate() {
+            *t = -p.at[(j, i)];
+        }
+        for (b, &g) in bottom.iter_mut().zip(p.g.col(j).iter()) {
+            *b = sc * g;
+        }
+    }
+    let hnorm = fro(MatRef::from_column_major_slice(&w0, nn, nn));
     let threshold = 2.0 * n as f64 * f64::EPSILON * hnorm;
     let hmat = || {
+        let gs = scaled(p.g.as_ref(), sc);
+        let qs = scaled(p.qt.as_ref(), 1.0 / sc);
         Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
             (true, true) => p.at[(i, j)],
             (true, false) => -gs[(i, j - n)],
@@ -1242,7 +1259,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
             (false, false) => -p.at[(j - n, i - n)],
         })
     };
-    let (sgn, iters) = match sign_of_hamiltonian(w0, s.max_sign_iterations) {
+    let (sgn, iters) = match sign_of_hamiltonian(w0, nn, s.max_sign_iterations) {
         Ok(v) => v,
         Err(_) => {
             return Err(ControlError::NotDichotomic {
@@ -1721,7 +1738,12 @@ fn dare_core(
         }
     })
     .as_ref());
-    let (sgn, iters) = match sign_of_hamiltonian(w0, s.max_sign_iterations) {
+    let nn = 2 * n;
+    let mut w = Vec::with_capacity(nn * nn);
+    for j in 0..nn {
+        w.extend_from_slice(w0.col_as_slice(j));
+    }
+    let (sgn, iters) = match sign_of_hamiltonian(w, nn, s.max_sign_iterations) {
         Ok(v) => v,
         Err(_) => return Err(not_dich(threshold)),
     };
