@@ -133,7 +133,8 @@ pub(crate) fn hamiltonian_scaling(
             *x = at[(j, i)].abs();
         }
     }
-    let norm0: f64 = h.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let s0 = sum_of_squares(h.len(), |i| h[i]);
+    let norm0 = ((s0[0] + s0[2]) + (s0[1] + s0[3])).sqrt();
     let d = osborne(&mut h, nn);
     let t: Vec<f64> = (0..n)
         .map(|i| {
@@ -150,14 +151,18 @@ pub(crate) fn hamiltonian_scaling(
     let w: Vec<f64> = (0..nn)
         .map(|i| d[i] * if i < n { 1.0 / t[i] } else { t[i - n] })
         .collect();
-    let mut norm2 = 0.0;
+    let mut s2 = [0.0f64; 4];
     for j in 0..nn {
         let wj = 1.0 / w[j];
-        for (&v, &wi) in h[j * nn..(j + 1) * nn].iter().zip(&w) {
-            let x = v * wi * wj;
-            norm2 += x * x;
+        let col = &h[j * nn..(j + 1) * nn];
+        for (acc, part) in s2
+            .iter_mut()
+            .zip(sum_of_squares(nn, |i| col[i] * w[i] * wj))
+        {
+            *acc += part;
         }
     }
+    let norm2 = (s2[0] + s2[2]) + (s2[1] + s2[3]);
     if norm2.sqrt() <= 0.5 * norm0 {
         Some(t)
     } else {
@@ -213,4 +218,25 @@ pub(crate) fn system_matrix(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> 
             0.0
         }
     })
+}
+
+/// Σ xᵢ² of `f(i)` over i in 0..len on four interleaved partial sums (entry i to sum i mod 4):
+/// a single running sum is one chain of dependent additions (1 156 for the |H| of an n = 17
+/// CARE, about 1.5 µs for each of the test's two norms).
+#[inline(always)]
+fn sum_of_squares(len: usize, f: impl Fn(usize) -> f64) -> [f64; 4] {
+    let mut s = [0.0f64; 4];
+    let mut i = 0;
+    while i + 4 <= len {
+        for (q, acc) in s.iter_mut().enumerate() {
+            let x = f(i + q);
+            *acc += x * x;
+        }
+        i += 4;
+    }
+    for (q, i) in (i..len).enumerate() {
+        let x = f(i);
+        s[q] += x * x;
+    }
+    s
 }
