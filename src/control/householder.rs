@@ -106,6 +106,50 @@ pub(crate) fn norm2(x: &[f64]) -> f64 {
 /// Householder QR A = QR, then R X = (QᵀB)[..n]. A zero pivot of R gives non-finite entries,
 /// which the caller tests for.
 pub(crate) fn least_squares(a: &mut [f64], m: usize, n: usize, b: &mut [f64], k: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        return simd.vectorize(Dispatched {
+            simd,
+            a,
+            m,
+            n,
+            b,
+            k,
+        });
+    }
+    least_squares_with(Plain, a, m, n, b, k)
+}
+
+/// [`least_squares`] under pulp's AVX2 dispatch (a named call forced inline, see
+/// `symmetric_inverse`).
+#[cfg(target_arch = "x86_64")]
+struct Dispatched<'a> {
+    simd: pulp::x86::V3,
+    a: &'a mut [f64],
+    m: usize,
+    n: usize,
+    b: &'a mut [f64],
+    k: usize,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Dispatched<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        least_squares_with(Avx2(self.simd), self.a, self.m, self.n, self.b, self.k)
+    }
+}
+
+#[inline(always)]
+fn least_squares_with<R: Reflect>(
+    ops: R,
+    a: &mut [f64],
+    m: usize,
+    n: usize,
+    b: &mut [f64],
+    k: usize,
+) {
     assert!(
         m >= n && a.len() == m * n && b.len() == m * k,
         "least_squares: shapes"
@@ -121,10 +165,10 @@ pub(crate) fn least_squares(a: &mut [f64], m: usize, n: usize, b: &mut [f64], k:
             let (head, tail) = a.split_at_mut((j + 1) * m);
             let v = &head[j * m + j..];
             for c in tail.chunks_exact_mut(m) {
-                apply(v, tau, &mut c[j..]);
+                ops.apply(v, tau, &mut c[j..]);
             }
             for c in b.chunks_exact_mut(m) {
-                apply(v, tau, &mut c[j..]);
+                ops.apply(v, tau, &mut c[j..]);
             }
         }
         a[j * m + j] = beta;
@@ -148,12 +192,56 @@ pub(crate) fn least_squares(a: &mut [f64], m: usize, n: usize, b: &mut [f64], k:
     }
 }
 
-/// c ← (I − τvvᵀ)c.
-#[inline(always)]
-fn apply(v: &[f64], tau: f64, c: &mut [f64]) {
-    let t = tau * dot(v, c);
-    for (y, &x) in c.iter_mut().zip(v) {
-        *y -= t * x;
+/// c ← (I − τvvᵀ)c with the dot product of [`dot`], each operation rounded as written (no
+/// fused multiply–adds): the AVX2 kernel, its four partial sums in one vector, gives the
+/// portable kernel's bits (a test). LLVM had compiled the portable loops for two lanes; on four
+/// the whole n = 17 CARE solve went 102.4 → 100.3 µs (minimum of 8 alternating runs).
+trait Reflect: Copy {
+    fn apply(self, v: &[f64], tau: f64, c: &mut [f64]);
+}
+
+#[derive(Clone, Copy)]
+struct Plain;
+
+impl Reflect for Plain {
+    #[inline(always)]
+    fn apply(self, v: &[f64], tau: f64, c: &mut [f64]) {
+        let t = tau * dot(v, c);
+        for (y, &x) in c.iter_mut().zip(v) {
+            *y -= t * x;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx2(pulp::x86::V3);
+
+#[cfg(target_arch = "x86_64")]
+impl Reflect for Avx2 {
+    #[inline(always)]
+    fn apply(self, v: &[f64], tau: f64, c: &mut [f64]) {
+        use pulp::Simd;
+        let s = self.0;
+        let (vh, vt) = pulp::x86::V3::as_simd_f64s(v);
+        let (ch, ct) = pulp::x86::V3::as_mut_simd_f64s(c);
+        let mut acc = s.splat_f64s(0.0);
+        for (x, y) in vh.iter().zip(ch.iter()) {
+            acc = s.add_f64s(acc, s.mul_f64s(*x, *y));
+        }
+        let [s0, s1, s2, s3]: [f64; 4] = pulp::cast(acc);
+        let mut d = (s0 + s2) + (s1 + s3);
+        for (x, y) in vt.iter().zip(ct.iter()) {
+            d += x * y;
+        }
+        let t = tau * d;
+        let tv = s.splat_f64s(t);
+        for (y, x) in ch.iter_mut().zip(vh) {
+            *y = s.sub_f64s(*y, s.mul_f64s(tv, *x));
+        }
+        for (y, &x) in ct.iter_mut().zip(vt) {
+            *y -= t * x;
+        }
     }
 }
 
@@ -227,6 +315,32 @@ mod tests {
             let kappa = sv[0] / sv[sv.len() - 1];
             let tol = kappa * 10.0 * (m * n) as f64 * f64::EPSILON * x0.norm_l2();
             assert!((&x - &x0).norm_l2() <= tol, "m={m} n={n}: consistent error");
+        }
+    }
+
+    /// The AVX2 reflector gives the portable kernel's bits (columns with and without a tail
+    /// after the vectors of four).
+    #[test]
+    fn kernels_agree_bit_for_bit() {
+        let mut s = 3u64;
+        for (m, n, k) in [(34usize, 17usize, 17usize), (9, 4, 3), (40, 7, 5)] {
+            let a: Vec<f64> = (0..m * n).map(|_| lcg(&mut s)).collect();
+            let b: Vec<f64> = (0..m * k).map(|_| lcg(&mut s)).collect();
+            let (mut a0, mut b0) = (a.clone(), b.clone());
+            least_squares_with(Plain, &mut a0, m, n, &mut b0, k);
+            #[cfg(target_arch = "x86_64")]
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                let (mut a1, mut b1) = (a.clone(), b.clone());
+                simd.vectorize(Dispatched {
+                    simd,
+                    a: &mut a1,
+                    m,
+                    n,
+                    b: &mut b1,
+                    k,
+                });
+                assert_eq!((a1, b1), (a0, b0), "m={m} n={n}");
+            }
         }
     }
 
