@@ -129,14 +129,13 @@ fn kernel<K: Lanes>(
     // then every other column takes both steps while loaded once (see `sweep2`)
     let mut k = 0;
     while k < n {
-        let p = pivot(lanes, &t[k * np..(k + 1) * np], avail, n)?;
+        let p = pivot(lanes, &t[k * np..(k + 1) * np], avail, n, c1)?;
         let pv = t[p + k * np];
         avail[p] = 0.0;
         piv_row[k] = p;
         inv_row[p] = k;
         det.push(pv);
         let r1 = 1.0 / pv;
-        c1.copy_from_slice(&t[k * np..(k + 1) * np]);
         c1[p] = 0.0;
         if k + 1 == n {
             // a last single step: T[·, j] += g·c with g = −T[p, j]/π, then T[p, j] = g
@@ -156,14 +155,13 @@ fn kernel<K: Lanes>(
             r1,
             lanes.cast(c1),
         );
-        let q = pivot(lanes, &t[(k + 1) * np..(k + 2) * np], avail, n)?;
+        let q = pivot(lanes, &t[(k + 1) * np..(k + 2) * np], avail, n, c2)?;
         let qv = t[q + (k + 1) * np];
         avail[q] = 0.0;
         piv_row[k + 1] = q;
         inv_row[q] = k + 1;
         det.push(qv);
         let r2 = 1.0 / qv;
-        c2.copy_from_slice(&t[(k + 1) * np..(k + 2) * np]);
         c2[q] = 0.0;
         // column k: step k's result c₁/π₁ (T[p, k] = 1/π₁), then step k + 1 on it
         let ck = &mut t[k * np..(k + 1) * np];
@@ -219,13 +217,26 @@ fn kernel<K: Lanes>(
 }
 
 /// The first row attaining the largest |T[i, k]|·avail[i] of the column `col` (avail = 1 for
-/// the rows not yet exchanged, 0 for the others and the padding); `None` when that is zero or
-/// not finite.
+/// the rows not yet exchanged, 0 for the others and the padding), with `col` copied to `copy`
+/// on the way (a separate copy was a `memcpy` call per step); `None` when that is zero or not
+/// finite.
 #[inline(always)]
-fn pivot<K: Lanes>(lanes: K, col: &[f64], avail: &[f64], n: usize) -> Option<usize> {
+fn pivot<K: Lanes>(
+    lanes: K,
+    col: &[f64],
+    avail: &[f64],
+    n: usize,
+    copy: &mut [f64],
+) -> Option<usize> {
     let mut mx = lanes.splat(0.0);
-    for (&v, &a) in lanes.cast(col).iter().zip(lanes.cast(avail)) {
+    for ((&v, &a), d) in lanes
+        .cast(col)
+        .iter()
+        .zip(lanes.cast(avail))
+        .zip(lanes.cast_mut(copy))
+    {
         mx = lanes.max(mx, lanes.abs_mul(v, a));
+        *d = v;
     }
     let best = lanes.reduce_max(mx);
     if !(best > 0.0 && best.is_finite()) {
