@@ -313,7 +313,17 @@ impl SmallLu {
     /// [`Self::solve`].
     #[inline(always)]
     fn solve_transposed(&self, r: &mut [f64; 4]) {
-        let (p, m) = (self.p as usize, &self.m);
+        // the order as a constant, as in `factor`: the loops unroll, the arithmetic is the same
+        match self.p {
+            2 => self.solve_transposed_n::<2>(r),
+            3 => self.solve_transposed_n::<3>(r),
+            _ => self.solve_transposed_n::<4>(r),
+        }
+    }
+
+    #[inline(always)]
+    fn solve_transposed_n<const P: usize>(&self, r: &mut [f64; 4]) {
+        let (p, m) = (P, &self.m);
         let mut w = [0.0; 4];
         for k in 0..p {
             let mut s = r[self.perm_col[k]];
@@ -340,7 +350,16 @@ impl SmallLu {
     /// Overwrite `r` (the first p entries) with the solution.
     #[inline(always)]
     fn solve(&self, r: &mut [f64; 4]) {
-        let (p, m) = (self.p as usize, &self.m);
+        match self.p {
+            2 => self.solve_n::<2>(r),
+            3 => self.solve_n::<3>(r),
+            _ => self.solve_n::<4>(r),
+        }
+    }
+
+    #[inline(always)]
+    fn solve_n<const P: usize>(&self, r: &mut [f64; 4]) {
+        let (p, m) = (P, &self.m);
         for k in 0..p {
             r.swap(k, self.row_swap[k]);
             for i in k + 1..p {
