@@ -304,6 +304,8 @@ struct Reduced {
     /// The gain factor F = BL⁻ᵀ (R = LLᵀ), G = FFᵀ: the CARE residual's quadratic term is formed
     /// as (XF)(XF)ᵀ.
     f: Mat<f64>,
+    /// ‖Q̃‖_F, ‖Ã‖_F and ‖G‖_F, taken once (the scaling factor and every CARE residual use them)
+    norms: [f64; 3],
 }
 
 fn validate(
@@ -373,8 +375,10 @@ fn validate(
             (at, qt, Some(nm.transpose().to_owned()))
         }
     };
+    // (without N, Q̃ is Q)
+    let nq = fro(qt.as_ref());
     if nmat.is_none() && s.require_psd_q {
-        check_psd(qt.as_ref(), fro(q.as_ref()))?;
+        check_psd(qt.as_ref(), nq)?;
     }
     if !all_finite(g.as_ref()) || !all_finite(at.as_ref()) || !all_finite(qt.as_ref()) {
         return Err(ControlError::Singular { matrix: "R" });
@@ -388,6 +392,7 @@ fn validate(
             r,
             nt,
         },
+        norms: [nq, fro(at.as_ref()), fro(g.as_ref())],
         at,
         qt,
         g,
@@ -820,6 +825,9 @@ struct CareResidual {
     res: Mat<f64>,
     rel: f64,
     denom: f64,
+    /// ‖Res‖_F and ‖X‖_F
+    res_norm: f64,
+    xnorm: f64,
 }
 
 fn care_residual(p: &Reduced, x: MatRef<'_, f64>) -> CareResidual {
@@ -833,9 +841,17 @@ fn care_residual(p: &Reduced, x: MatRef<'_, f64>) -> CareResidual {
     let xgx = mm(xf.as_ref(), xf.transpose());
     let res = sym((xa.transpose() + &xa - &xgx + &p.qt).as_ref());
     let xn = fro(x);
-    let denom = fro(p.qt.as_ref()) + 2.0 * fro(p.at.as_ref()) * xn + fro(p.g.as_ref()) * xn * xn;
-    let rel = fro(res.as_ref()) / denom.max(f64::MIN_POSITIVE);
-    CareResidual { res, rel, denom }
+    let [nq, na, ng] = p.norms;
+    let denom = nq + 2.0 * na * xn + ng * xn * xn;
+    let res_norm = fro(res.as_ref());
+    let rel = res_norm / denom.max(f64::MIN_POSITIVE);
+    CareResidual {
+        res,
+        rel,
+        denom,
+        res_norm,
+        xnorm: xn,
+    }
 }
 
 struct DareResidual {
@@ -1222,8 +1238,7 @@ fn diagnose(p: &Reduced, e: ControlError, discrete: bool) -> ControlError {
 }
 
 fn scaling_factor(p: &Reduced) -> f64 {
-    let nq = fro(p.qt.as_ref());
-    let ng = fro(p.g.as_ref());
+    let [nq, _, ng] = p.norms;
     if nq > 0.0 && ng > 0.0 && (nq / ng).is_finite() {
         (nq / ng).sqrt()
     } else {
@@ -1375,7 +1390,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         s.estimate_condition,
         &cur.res,
         cur.denom,
-        fro(x.as_ref()),
+        cur.xnorm,
         p.f.as_ref(),
         Boundary {
             distance: dist,
@@ -1389,7 +1404,7 @@ fn care_core(p: &Reduced, s: &RiccatiSettings) -> Result<RiccatiSolution, Contro
         closed_loop_eigenvalues: ev,
         certificate: Certificate {
             relative_residual: cur.rel,
-            residual_norm: fro(cur.res.as_ref()),
+            residual_norm: cur.res_norm,
             condition_estimate: est.cond,
             forward_error_estimate: est.ferr,
             imaginary_axis_distance: dist,
@@ -1494,11 +1509,12 @@ fn estimates(
         let (corr, z) = correction_and_gramian(op, res.as_ref(), gf)?;
         (f64::NAN, corr, z)
     };
-    let separation = separation_ratio(z.as_ref(), corr.as_ref())?;
+    let corr_norm = fro(corr.as_ref());
+    let separation = separation_ratio(z.as_ref(), corr.as_ref(), corr_norm)?;
     let (cond, ferr) = if estimate {
         let xn = xnorm.max(f64::MIN_POSITIVE);
         let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
-        (isep * denom / xn, (fro(corr.as_ref()) + isep * gamma) / xn)
+        (isep * denom / xn, (corr_norm + isep * gamma) / xn)
     } else {
         (f64::NAN, f64::NAN)
     };
@@ -1539,7 +1555,7 @@ const EXACT_SEPARATION_FROM: f64 = 1e-3;
 /// ρ(Z·E), or its upper bound ‖Z‖_F‖E‖_F when that is at most [`EXACT_SEPARATION_FROM`], for the
 /// Newton correction E (`corr`) and the Gramian Z (`z`) of A_cl Z + Z A_clᵀ + G = 0 (CARE) or
 /// A_cl Z A_clᵀ − Z + Ĝ = 0 (DARE), both in the Schur basis of the closed loop A_cl = UTUᵀ
-/// ([`correction_and_gramian`]; ρ is the same in either basis).
+/// ([`correction_and_gramian`]; ρ is the same in either basis); `corr_norm` is ‖E‖_F.
 ///
 /// Z is the inverse of the gap between the stabilising solution X₊ and the anti-stabilising
 /// X₋: X₋ = X₊ − Z⁻¹. (CARE: X₊ − X₋ =: Δ solves A_clᵀΔ + ΔA_cl + ΔGΔ = 0, the difference of the
@@ -1550,8 +1566,12 @@ const EXACT_SEPARATION_FROM: f64 = 1e-3;
 /// boundary X₊ and X₋ meet and Z is unbounded; ρ(Z·E) is the correction measured against
 /// the gap, invariant under a change of state coordinates (Z·E ↦ T⁻¹(Z·E)T). Its eigenvalues
 /// are real: Z·E is similar to Z^{1/2}EZ^{1/2}.
-fn separation_ratio(z: MatRef<'_, f64>, corr: MatRef<'_, f64>) -> Result<f64, ControlError> {
-    let bound = fro(z) * fro(corr);
+fn separation_ratio(
+    z: MatRef<'_, f64>,
+    corr: MatRef<'_, f64>,
+    corr_norm: f64,
+) -> Result<f64, ControlError> {
+    let bound = fro(z) * corr_norm;
     if bound.is_nan() || bound <= EXACT_SEPARATION_FROM {
         return Ok(bound);
     }
