@@ -157,8 +157,8 @@
 //! ## Performance notes
 //!
 //! The sign iteration costs about 8 inversions of the 2n×2n matrix J·H (up to order 64 an own
-//! Gauss–Jordan inverse, `gauss_jordan.rs`, AVX-512 or AVX2 through pulp's runtime dispatch,
-//! twice the speed of the LDLᵀ one at order 34; below order 512 an own Bunch–Kaufman LDLᵀ
+//! Gauss–Jordan inverse, `gauss_jordan.rs`, its steps in pairs, AVX2 through pulp's runtime
+//! dispatch, twice the speed of the LDLᵀ one at order 34; below order 512 an own Bunch–Kaufman LDLᵀ
 //! inverse, `symmetric_inverse.rs`; parallel LU above; at order ≤ 64 the last steps are
 //! Newton–Schulz products); its update and
 //! convergence measure are one pass over a contiguous buffer. One real Schur form of A − BK
@@ -176,6 +176,14 @@
 //! faer's product kernels read along them: stale subnormal garbage there made an n = 17 solve
 //! a third slower, depending on what the heap held before (found by flushing subnormals one
 //! section at a time). The Newton–Schulz products therefore run on plain buffers.
+//!
+//! faer's products (the gemm crate's AVX-512 micro-kernels) return with the vector registers'
+//! upper halves dirty, and on AMD's Zen 4 every SSE-encoded instruction after them waited on
+//! those halves until the next AVX function returned: a plain loop ran 3.7× slower. Every
+//! product of this module goes through `product.rs`, which resets the state (an n = 17 CARE
+//! 122 → 114 µs). Loops that LLVM compiles for two SSE lanes or leaves scalar (the Schur form's
+//! bulge updates, the least squares' reflectors) are explicit AVX2 vectors, rounded as written,
+//! so the portable and vector kernels give the same bits.
 //!
 //! faer's high-level calls (`Mat::qr`, `&a * &b`, `eigenvalues`, …) take the global parallelism
 //! setting. `Mat::qr` then handed work to the thread pool even at order 34 (its blocked
