@@ -5,6 +5,7 @@
 
 use super::error::ControlError;
 use super::lyapunov::lyap;
+use super::product::mm;
 use super::riccati::sorted_eigenvalues;
 use faer::{Mat, MatRef};
 
@@ -38,7 +39,7 @@ pub fn covariance(
             found: (w_intensity.nrows(), w_intensity.ncols()),
         });
     }
-    let q = b_w * w_intensity * b_w.transpose();
+    let q = mm(mm(b_w, w_intensity).as_ref(), b_w.transpose());
     let q = Mat::from_fn(n, n, |i, j| 0.5 * (q[(i, j)] + q[(j, i)]));
     let p = lyap(a, q.as_ref())?;
     let ev = sorted_eigenvalues(a)?;
@@ -57,7 +58,7 @@ pub fn output_rms(c: MatRef<'_, f64>, p: MatRef<'_, f64>) -> Result<Vec<f64>, Co
             found: (c.nrows(), c.ncols()),
         });
     }
-    let y = c * p * c.transpose();
+    let y = mm(mm(c, p).as_ref(), c.transpose());
     Ok((0..y.nrows()).map(|i| y[(i, i)].max(0.0).sqrt()).collect())
 }
 

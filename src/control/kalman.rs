@@ -59,8 +59,8 @@ pub fn kalman(
             });
         }
     }
-    let q = g * qn * g.transpose();
-    let cross = nn.map(|nn| g * nn);
+    let q = mm(mm(g, qn).as_ref(), g.transpose());
+    let cross = nn.map(|nn| mm(g, nn));
     let sol = solve_care(
         a.transpose(),
         c.transpose(),

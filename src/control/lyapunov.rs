@@ -1031,7 +1031,7 @@ impl LyapunovOperator {
         let ct = self.to_schur_basis(c)?;
         let ym = self.solve_symmetric_in_schur_basis(ct.as_ref(), adjoint)?;
         let u = self.schur.u.as_ref();
-        Ok(u * ym * u.transpose())
+        Ok(mm(mm(u, ym.as_ref()).as_ref(), u.transpose()))
     }
 
     /// Solve `Aᵀ X + X A = C` (continuous) or `Aᵀ X A − X = C` (discrete); with `adjoint`,
@@ -1040,7 +1040,7 @@ impl LyapunovOperator {
         let ct = self.to_schur_basis(c)?;
         let ym = self.solve_in_schur_basis(ct.as_ref(), adjoint)?;
         let u = self.schur.u.as_ref();
-        Ok(u * ym * u.transpose())
+        Ok(mm(mm(u, ym.as_ref()).as_ref(), u.transpose()))
     }
 }
 
@@ -1101,7 +1101,10 @@ pub fn sylvester(
         true,
         &Dense::from_mat(ct.as_ref()),
     )?;
-    Ok(&sa.u * y.to_mat() * sb.u.transpose())
+    Ok(mm(
+        mm(sa.u.as_ref(), y.to_mat().as_ref()).as_ref(),
+        sb.u.transpose(),
+    ))
 }
 
 #[cfg(test)]

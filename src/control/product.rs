@@ -11,7 +11,10 @@
 //! state. Over an n = 17 CARE solve the reset after each product saved about 4 µs of 122
 //! (minimum of 10 alternating runs; the same bits).
 //!
-//! Every product of the Riccati and Lyapunov solvers goes through [`mm`] or [`matmul`].
+//! Every product of the control module's solvers goes through [`mm`] or [`matmul`] (the tests
+//! keep faer's operators). From order 512 faer hands a product to rayon's threads
+//! ([`super::riccati::par_for`]); the reset then runs on the calling thread only, and the
+//! workers' upper state stays dirty (a cost at large orders only, not measured).
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// A·B into a new matrix (parallelism by [`super::riccati::par_for`]).

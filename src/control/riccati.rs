@@ -1676,13 +1676,13 @@ fn dare_singular_r(
         check_psd(big.as_ref(), fro(big.as_ref()))?;
     }
     let alpha = 1f64.max(fro(q)).max(rn) / fro(b).powi(2).max(f64::MIN_POSITIVE);
-    let btb = b.transpose() * b;
+    let btb = mm(b.transpose(), b);
     let r2 = Mat::from_fn(m, m, |i, j| rs[(i, j)] + alpha * btb[(i, j)]);
-    let atb = a.transpose() * b;
+    let atb = mm(a.transpose(), b);
     let n2 = Mat::from_fn(n, m, |i, j| {
         nmat.map_or(0.0, |nm| nm[(i, j)]) + alpha * atb[(i, j)]
     });
-    let ata = a.transpose() * a;
+    let ata = mm(a.transpose(), a);
     let q2 = Mat::from_fn(n, n, |i, j| {
         qs[(i, j)] + alpha * ata[(i, j)] - if i == j { alpha } else { 0.0 }
     });
