@@ -17,7 +17,11 @@
 //! workers' upper state stays dirty (a cost at large orders only, not measured).
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
-/// A·B into a new matrix (parallelism by [`super::riccati::par_for`]).
+/// A·B into a new matrix (parallelism by [`super::riccati::par_for`]). Not inlined, nor is
+/// [`matmul`]: with more call sites inlined, the n = 17 CARE went 98.2 → 100.2 µs although its
+/// own path had not changed (minimum of 10 alternating runs; probably code layout, not
+/// analysed further).
+#[inline(never)]
 pub(crate) fn mm(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let mut c = Mat::<f64>::zeros(a.nrows(), b.ncols());
     let n = a.nrows().max(a.ncols()).max(b.ncols());
@@ -26,6 +30,7 @@ pub(crate) fn mm(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
 }
 
 /// dst ← α·A·B.
+#[inline(never)]
 pub(crate) fn matmul(
     dst: MatMut<'_, f64>,
     a: MatRef<'_, f64>,
