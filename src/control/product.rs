@@ -8,8 +8,8 @@
 //! compiled for AVX returns. Measured: a 1 156-entry axpy loop 0.23 µs, 0.85 µs after a 17×17
 //! or 34×34 faer product, 0.23 µs again after `vzeroupper`; faer's subtraction, Cholesky
 //! factorisation and solve, symmetric eigenvalues and products with two columns leave no such
-//! state. Over an n = 17 CARE solve the reset after each product saved about 4 µs of 122
-//! (minimum of 10 alternating runs; the same bits).
+//! state. Over an n = 17 CARE solve the reset after each product saved 8.7 µs, 122.3 → 113.6
+//! µs (minimum of 10 alternating runs; the same bits).
 //!
 //! Every product of the control module's solvers goes through [`mm`] or [`matmul`] (the tests
 //! keep faer's operators). From order 512 faer hands a product to rayon's threads
