@@ -1,6 +1,7 @@
 //! Diagonal balancing of a square matrix (Osborne 1960; Parlett & Reinsch 1969, "Balancing a
 //! matrix for calculation of eigenvalues and eigenvectors", Numer. Math. 13), the scaling step of
 //! LAPACK's xGEBAL: powers of two only, so T⁻¹AT is computed exactly.
+use super::householder::SumOfSquares;
 use faer::{Mat, MatRef};
 
 /// Diagonal balancing of A by Osborne's iteration with powers of two (the scaling of LAPACK's
@@ -133,8 +134,10 @@ pub(crate) fn hamiltonian_scaling(
             *x = at[(j, i)].abs();
         }
     }
-    let s0 = sum_of_squares(h.len(), |i| h[i]);
-    let norm0 = ((s0[0] + s0[2]) + (s0[1] + s0[3])).sqrt();
+    // (both norms on partial sums, `SumOfSquares`: each was a chain of 4n² dependent additions)
+    let mut s0 = SumOfSquares::default();
+    s0.add(h.len(), |i| h[i]);
+    let norm0 = s0.total().sqrt();
     let d = osborne(&mut h, nn);
     let t: Vec<f64> = (0..n)
         .map(|i| {
@@ -151,18 +154,13 @@ pub(crate) fn hamiltonian_scaling(
     let w: Vec<f64> = (0..nn)
         .map(|i| d[i] * if i < n { 1.0 / t[i] } else { t[i - n] })
         .collect();
-    let mut s2 = [0.0f64; 4];
+    let mut s2 = SumOfSquares::default();
     for j in 0..nn {
         let wj = 1.0 / w[j];
         let col = &h[j * nn..(j + 1) * nn];
-        for (acc, part) in s2
-            .iter_mut()
-            .zip(sum_of_squares(nn, |i| col[i] * w[i] * wj))
-        {
-            *acc += part;
-        }
+        s2.add(nn, |i| col[i] * w[i] * wj);
     }
-    let norm2 = (s2[0] + s2[2]) + (s2[1] + s2[3]);
+    let norm2 = s2.total();
     if norm2.sqrt() <= 0.5 * norm0 {
         Some(t)
     } else {
@@ -218,25 +216,4 @@ pub(crate) fn system_matrix(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> 
             0.0
         }
     })
-}
-
-/// Σ xᵢ² of `f(i)` over i in 0..len on four interleaved partial sums (entry i to sum i mod 4):
-/// a single running sum is one chain of dependent additions (1 156 for the |H| of an n = 17
-/// CARE, about 1.5 µs for each of the test's two norms).
-#[inline(always)]
-fn sum_of_squares(len: usize, f: impl Fn(usize) -> f64) -> [f64; 4] {
-    let mut s = [0.0f64; 4];
-    let mut i = 0;
-    while i + 4 <= len {
-        for (q, acc) in s.iter_mut().enumerate() {
-            let x = f(i + q);
-            *acc += x * x;
-        }
-        i += 4;
-    }
-    for (q, i) in (i..len).enumerate() {
-        let x = f(i);
-        s[q] += x * x;
-    }
-    s
 }

@@ -1,4 +1,4 @@
-//! Householder reflections and a dot product for the small dense kernels (the Schur form, the
+//! Householder reflections, a dot product and a sum of squares for the small dense kernels (the Schur form, the
 //! Lyapunov block solves, the least-squares extraction of the Riccati solution from the matrix
 //! sign), and the small-order least-squares solve by Householder QR (LAPACK's DGEQR2, DORM2R and DTRTRS; Golub & Van Loan, *Matrix
 //! Computations*, 4th ed., §5.2 and §5.3.3).
@@ -242,6 +242,37 @@ impl Reflect for Avx2 {
         for (y, &x) in ct.iter_mut().zip(vt) {
             *y -= t * x;
         }
+    }
+}
+
+/// Σ xᵢ² on four interleaved partial sums in a fixed order (a single running sum is one chain of
+/// dependent additions: 1 156 of them for J·H or |H| at n = 17, about 1.5 µs): the Riccati
+/// solver's Frobenius norms and the Hamiltonian balancing test's norms.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct SumOfSquares([f64; 4]);
+
+impl SumOfSquares {
+    /// Add f(0)², …, f(len − 1)², entry i to partial sum i mod 4 (from sum 0 at every call).
+    #[inline(always)]
+    pub(crate) fn add(&mut self, len: usize, f: impl Fn(usize) -> f64) {
+        let s = &mut self.0;
+        let mut i = 0;
+        while i + 4 <= len {
+            for (q, acc) in s.iter_mut().enumerate() {
+                let x = f(i + q);
+                *acc += x * x;
+            }
+            i += 4;
+        }
+        for (q, i) in (i..len).enumerate() {
+            let x = f(i);
+            s[q] += x * x;
+        }
+    }
+
+    pub(crate) fn total(&self) -> f64 {
+        let s = &self.0;
+        (s[0] + s[2]) + (s[1] + s[3])
     }
 }
 

@@ -3,6 +3,7 @@
 #![allow(non_snake_case)]
 
 use super::error::{check_finite, check_shape, ControlError};
+use super::householder::SumOfSquares;
 use super::lyapunov::{LyapunovOperator, RealSchur};
 use super::product::{matmul, mm};
 use super::{gauss_jordan, sign_pass, symmetric_inverse};
@@ -194,25 +195,13 @@ fn accept(
 /// relative error is at most (mn + 1)·ε, Higham, *Accuracy and Stability*, §3.1), else faer's
 /// scaled, overflow-safe norm (which took 7 % of an n = 17 CARE solve's wall time).
 fn fro(m: MatRef<'_, f64>) -> f64 {
-    // four interleaved partial sums in a fixed order (one running sum is a chain of dependent
-    // additions: 1 156 of them for J·H at n = 17, about 1.5 µs; the solve takes a dozen such
-    // norms)
-    let mut s4 = [0.0f64; 4];
+    // (the solve takes a dozen such norms: on partial sums, not one latency chain)
+    let mut acc = SumOfSquares::default();
     for j in 0..m.ncols() {
         let col = m.col(j);
-        let mut i = 0;
-        while i + 4 <= m.nrows() {
-            for (q, acc) in s4.iter_mut().enumerate() {
-                let x = col[i + q];
-                *acc += x * x;
-            }
-            i += 4;
-        }
-        for (q, i) in (i..m.nrows()).enumerate() {
-            s4[q] += col[i] * col[i];
-        }
+        acc.add(m.nrows(), |i| col[i]);
     }
-    let s = (s4[0] + s4[2]) + (s4[1] + s4[3]);
+    let s = acc.total();
     // below MIN_POSITIVE/ε the squares of small entries may have underflowed
     if s.is_finite() && s >= f64::MIN_POSITIVE / f64::EPSILON {
         s.sqrt()
