@@ -20,7 +20,10 @@
 //! triangular solves are bound by overhead, not flops), measured 9.5 → 5.3 µs. The steps are
 //! taken in pairs, each column loaded and stored once for both with the same operations in the
 //! same order ([`sweep2`]: the same bits; the table's loads and stores halved, measured 5.9 →
-//! 5.2 µs at order 34 on an AMD EPYC with AVX2). It loses above order about 80, where the table
+//! 5.2 µs at order 34 on an AMD EPYC with AVX2), and the columns four at a time, so that the
+//! two pivot columns' vectors, which do not fit the registers beside a column at order 34, are
+//! loaded once per four columns (measured on a Zen 3 EPYC: 6.7 → 6.3 µs; the same bits). It
+//! loses above order about 80, where the table
 //! leaves the level-1 cache (measured: order 96, 151 µs against 128 µs).
 //!
 //! Accuracy: Gauss–Jordan elimination with partial pivoting is forward stable but not backward
@@ -209,7 +212,8 @@ fn kernel<K: Lanes>(
             out[s + r * n] = v;
         }
     }
-    if out.iter().all(|v| v.is_finite()) {
+    // (a bitwise fold, vectorised: `all` with its exit branch per entry cost 0.4 µs at order 34)
+    if out.iter().fold(true, |ok, &v| ok & (v.abs() <= f64::MAX)) {
         Some(det.value())
     } else {
         None
@@ -321,9 +325,10 @@ struct Pair {
     c2p: f64,
 }
 
-/// Steps k and k + 1 on every column j ∉ {k, k + 1}, each column loaded and stored once with
-/// both pivot columns' NB vectors in registers (NB = padded order / lanes, at most 16: order
-/// 64 on four lanes). Every entry receives the single steps' operations in their order, so the
+/// Steps k and k + 1 on every column j ∉ {k, k + 1}, each column loaded and stored once, four
+/// columns at a time against each pair of the pivot columns' vectors (NB of each = padded
+/// order / lanes, at most 16: order 64 on four lanes; a last group of fewer columns one by
+/// one). Every entry receives the single steps' operations in their order, so the
 /// bits are those of two single steps: step k gives g₁ = −T[p, j]/π₁, T[q, j] ← T[q, j] +
 /// g₁·c₁[q] (the scalar `y`, one fused multiply–add as in the vector lane) and T[p, j] ← g₁;
 /// step k + 1 gives g₂ = −y/π₂, T[p, j] ← g₁ + g₂·c₂[p] and T[q, j] ← g₂. The vector lanes
@@ -338,23 +343,56 @@ fn sweep2<K: Lanes, const NB: usize>(
     c1: &[K::V],
     c2: &[K::V],
 ) {
-    let c1: [K::V; NB] = std::array::from_fn(|b| c1[b]);
-    let c2: [K::V; NB] = std::array::from_fn(|b| c2[b]);
-    for (j, cj) in t.chunks_exact_mut(np).enumerate() {
-        if j == s.k || j == s.k + 1 {
-            continue;
+    let c1: &[K::V; NB] = c1.try_into().expect("NB vectors");
+    let c2: &[K::V; NB] = c2.try_into().expect("NB vectors");
+    let mut cols = t
+        .chunks_exact_mut(np)
+        .enumerate()
+        .filter(|(j, _)| *j != s.k && *j != s.k + 1)
+        .map(|(_, c)| c);
+    // four columns at a time: the pivot columns' vectors are loaded once per four columns
+    // (NB = 9 at order 34: the 2·NB of them do not fit the 16 vector registers beside a
+    // column, and were reloaded from the stack for every column)
+    loop {
+        let group: [Option<&mut [f64]>; 4] = std::array::from_fn(|_| cols.next());
+        if let [Some(a), Some(b), Some(c), Some(d)] = group {
+            let cj = [a, b, c, d];
+            let g: [(f64, f64, f64); 4] = std::array::from_fn(|q| pair_scalars(s, cj[q]));
+            let g1v: [K::V; 4] = std::array::from_fn(|q| lanes.splat(g[q].0));
+            let g2v: [K::V; 4] = std::array::from_fn(|q| lanes.splat(g[q].1));
+            for b in 0..NB {
+                let (u1, u2) = (c1[b], c2[b]);
+                for q in 0..4 {
+                    let v = &mut lanes.cast_mut(cj[q])[b];
+                    *v = lanes.mul_add(g2v[q], u2, lanes.mul_add(g1v[q], u1, *v));
+                }
+            }
+            for q in 0..4 {
+                cj[q][s.p] = g[q].2;
+                cj[q][s.q] = g[q].1;
+            }
+        } else {
+            for cj in group.into_iter().flatten() {
+                let (g1, g2, tp) = pair_scalars(s, cj);
+                let (g1v, g2v) = (lanes.splat(g1), lanes.splat(g2));
+                let vs = lanes.cast_mut(cj);
+                for b in 0..NB {
+                    vs[b] = lanes.mul_add(g2v, c2[b], lanes.mul_add(g1v, c1[b], vs[b]));
+                }
+                cj[s.p] = tp;
+                cj[s.q] = g2;
+            }
+            return;
         }
-        let g1 = -cj[s.p] * s.r1;
-        let g2 = -g1.mul_add(s.c1q, cj[s.q]) * s.r2;
-        let tp = g2.mul_add(s.c2p, g1);
-        let (g1v, g2v) = (lanes.splat(g1), lanes.splat(g2));
-        let vs = lanes.cast_mut(cj);
-        for b in 0..NB {
-            vs[b] = lanes.mul_add(g2v, c2[b], lanes.mul_add(g1v, c1[b], vs[b]));
-        }
-        cj[s.p] = tp;
-        cj[s.q] = g2;
     }
+}
+
+/// The scalars of steps k and k + 1 on one column (see [`sweep2`]): g₁, g₂ and the new T[p, j].
+#[inline(always)]
+fn pair_scalars(s: &Pair, cj: &[f64]) -> (f64, f64, f64) {
+    let g1 = -cj[s.p] * s.r1;
+    let g2 = -g1.mul_add(s.c1q, cj[s.q]) * s.r2;
+    (g1, g2, g2.mul_add(s.c2p, g1))
 }
 
 /// [`sweep2`] for any number of vectors per column (orders above 64 on four lanes; the sign
