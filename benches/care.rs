@@ -1,5 +1,9 @@
 //! CARE solve time on seeded random stabilisable systems (`control::benchmarks::random_care`),
 //! n = 17, 50, 100, 200, 400 with m ≈ n/6. Short profile: 10 samples.
+// the binary's allocator (see Cargo.toml), so that the times are those of the command line
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use skyhook::control::benchmarks::random_care;
 use skyhook::control::{solve_care, RiccatiSettings};

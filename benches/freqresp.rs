@@ -2,6 +2,10 @@
 //! vehicle (seeded random stable system, poles between 0.5 and 15 Hz), by Laub's Hessenberg
 //! method (`skyhook::analysis::frequency_response`). python-control takes about 11 ms for this
 //! size (figure from the project brief, not measured here).
+// the binary's allocator (see Cargo.toml), so that the times are those of the command line
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use faer::linalg::solvers::Solve;
 use faer::Mat;

@@ -1,6 +1,10 @@
 //! Criterion: the 7-DOF pneumatic closed loop on the nonlinear plant, in simulated seconds per
 //! wall second (one core): 10 s of the Fig 7 test-plant run (vertical 1 Hz, 5 mm) with the
 //! sampled LQR, RK4 at a quarter of the 16.7 ms control period.
+// the binary's allocator (see Cargo.toml), so that the times are those of the command line
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use skyhook::sim::railcar::{run_sine, Channel, RailcarPlant};
 

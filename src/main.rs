@@ -3,6 +3,10 @@
 //! Exit codes: 0 success (and every check held), 1 a check failed, 2 bad input or an error.
 use std::process::ExitCode;
 
+// (why: Cargo.toml, at the dependency)
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     use clap::Parser;
     // A closed stdout pipe (`skyhook model … | head`) ends the process quietly, as in other Unix
