@@ -1169,11 +1169,18 @@ pub fn solve_care(
 }
 
 /// The problem in the balanced state x̃ = T⁻¹x ([`super::balance::hamiltonian_scaling`]):
-/// T⁻¹AT, T⁻¹B, TQT, R, TN, validated as a problem of its own; `None` when T = I or balancing
-/// is off. T holds powers of two, so the scaled data, and the solution mapped back
+/// T⁻¹AT, T⁻¹B, TQT, R, TN; `None` when T = I, balancing is off, or a scaled entry is not
+/// finite. T holds powers of two, so the scaled data, and the solution mapped back
 /// ([`unbalance`]), are exact. Without it a graded problem's closed loop had a Schur form whose
 /// backward error ε·‖T‖ swamped its eigenvalues, and the solve was refused as singular (an
 /// independent review: 8 of 180 graded DAREs, which SciPy solves; SciPy balances by default).
+///
+/// The reduced data are the validated problem's, scaled the same way (T⁻¹ÃT, TQ̃T, T⁻¹GT⁻¹,
+/// T⁻¹F), rather than validated again from the scaled input: every entry of the reduction is
+/// formed by the same operations on operands scaled by powers of two, so the two are the same
+/// numbers (outside the subnormal range, where a scaling may round), and the checks passed by
+/// the caller's problem hold for the balanced one as stated (a congruence keeps Q̃'s inertia).
+/// (Validating again cost an n = 17 solve 2 µs more than this scaling, measured.)
 fn balanced(p: &Reduced, s: &RiccatiSettings) -> Option<(Reduced, Vec<f64>)> {
     if !s.balance {
         return None;
@@ -1181,23 +1188,41 @@ fn balanced(p: &Reduced, s: &RiccatiSettings) -> Option<(Reduced, Vec<f64>)> {
     let t = super::balance::hamiltonian_scaling(p.at.as_ref(), p.g.as_ref(), p.qt.as_ref())?;
     use super::balance::{congruent, left, right_scale, similar};
     let d = &p.d;
-    let (a, b, q) = (
-        similar(d.a.as_ref(), &t),
-        left(d.b.as_ref(), &t),
-        congruent(d.q.as_ref(), &t),
+    let tinv: Vec<f64> = t.iter().map(|&x| 1.0 / x).collect();
+    let data = Data {
+        a: similar(d.a.as_ref(), &t),
+        b: left(d.b.as_ref(), &t),
+        q: congruent(d.q.as_ref(), &t),
+        r: d.r.clone(),
+        // Nᵀ T
+        nt: d
+            .nt
+            .as_ref()
+            .map(|nt| right_scale(nt.transpose(), &t).transpose().to_owned()),
+    };
+    let (at, qt, g, f) = (
+        similar(p.at.as_ref(), &t),
+        congruent(p.qt.as_ref(), &t),
+        congruent(p.g.as_ref(), &tinv),
+        left(p.f.as_ref(), &t),
     );
-    let nm = d.nt.as_ref().map(|nt| right_scale(nt.transpose(), &t));
-    // (the caller's problem passed validation; should the balanced one not, by rounding in a
-    // tolerance, it is solved as given)
-    let pb = validate(
-        a.as_ref(),
-        b.as_ref(),
-        q.as_ref(),
-        d.r.as_ref(),
-        nm.as_ref().map(|x| x.as_ref()),
-        s,
-    );
-    pb.ok().map(|pb| (pb, t))
+    let finite = [&data.a, &data.b, &data.q, &at, &qt, &g, &f]
+        .iter()
+        .all(|m| all_finite(m.as_ref()))
+        && data.nt.as_ref().is_none_or(|m| all_finite(m.as_ref()));
+    if !finite {
+        return None;
+    }
+    let pb = Reduced {
+        n: p.n,
+        norms: [fro(qt.as_ref()), fro(at.as_ref()), fro(g.as_ref())],
+        d: data,
+        at,
+        qt,
+        g,
+        f,
+    };
+    Some((pb, t))
 }
 
 /// A balanced solution in the caller's coordinates: X = T⁻¹X̃T⁻¹, K = K̃T⁻¹ (exact: T holds
@@ -1927,6 +1952,91 @@ pub fn dare_relative_residual(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The balanced problem, scaled from the validated one, is bit for bit the problem that
+    /// validating the scaled input gives ([`balanced`]'s claim), with and without a cross
+    /// term, on graded random problems (state scales 2^±20, so that T ≠ I). A mismatch in one
+    /// operation of the reduction's order fails it (checked by scaling G by T instead of T⁻¹).
+    #[test]
+    fn balancing_scales_the_validated_problem_exactly() {
+        use crate::control::test_lcg as lcg;
+        let s = RiccatiSettings::default();
+        let mut balanced_count = 0;
+        for seed in 0..40u64 {
+            let mut st = seed + 1;
+            let (n, m) = (2 + (seed as usize % 9), 1 + (seed as usize % 3));
+            let grade: Vec<f64> = (0..n)
+                .map(|i| 2f64.powi((i as i32 * 40) / n as i32 - 20))
+                .collect();
+            let a = Mat::from_fn(n, n, |i, j| lcg(&mut st) * grade[i] / grade[j]);
+            let b = Mat::from_fn(n, m, |i, _| lcg(&mut st) * grade[i]);
+            let c = Mat::from_fn(n, n, |_, j| lcg(&mut st) / grade[j]);
+            let q = mm(c.transpose(), c.as_ref());
+            let l = Mat::from_fn(m, m, |i, j| {
+                if i == j {
+                    1.0 + lcg(&mut st).abs()
+                } else {
+                    0.1 * lcg(&mut st)
+                }
+            });
+            let r = mm(l.as_ref(), l.transpose());
+            // a cross term small enough to keep Q − N R⁻¹ Nᵀ positive semidefinite
+            let nm = Mat::from_fn(n, m, |i, _| 1e-3 * lcg(&mut st) / grade[i]);
+            for with_n in [false, true] {
+                let nref = with_n.then_some(nm.as_ref());
+                let Ok(p) = validate(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), nref, &s)
+                else {
+                    continue;
+                };
+                let Some((pb, t)) = balanced(&p, &s) else {
+                    continue;
+                };
+                balanced_count += 1;
+                use super::super::balance::{congruent, left, right_scale, similar};
+                let nb = nref.map(|x| right_scale(x, &t));
+                let pv = validate(
+                    similar(a.as_ref(), &t).as_ref(),
+                    left(b.as_ref(), &t).as_ref(),
+                    congruent(p.d.q.as_ref(), &t).as_ref(),
+                    r.as_ref(),
+                    nb.as_ref().map(|x| x.as_ref()),
+                    &s,
+                )
+                .expect("the balanced problem validates");
+                let same = |x: &Mat<f64>, y: &Mat<f64>, what: &str| {
+                    assert_eq!(x.nrows(), y.nrows());
+                    assert_eq!(x.ncols(), y.ncols());
+                    for j in 0..x.ncols() {
+                        for i in 0..x.nrows() {
+                            assert_eq!(
+                                x[(i, j)].to_bits(),
+                                y[(i, j)].to_bits(),
+                                "seed {seed} N {with_n}: {what}[{i}, {j}]"
+                            );
+                        }
+                    }
+                };
+                same(&pb.at, &pv.at, "Ã");
+                same(&pb.qt, &pv.qt, "Q̃");
+                same(&pb.g, &pv.g, "G");
+                same(&pb.f, &pv.f, "F");
+                same(&pb.d.a, &pv.d.a, "A");
+                same(&pb.d.b, &pv.d.b, "B");
+                same(&pb.d.q, &pv.d.q, "Q");
+                same(&pb.d.r, &pv.d.r, "R");
+                match (&pb.d.nt, &pv.d.nt) {
+                    (Some(x), Some(y)) => same(x, y, "Nᵀ"),
+                    (None, None) => {}
+                    _ => panic!("seed {seed}: cross term lost"),
+                }
+                assert_eq!(pb.norms.map(f64::to_bits), pv.norms.map(f64::to_bits));
+            }
+        }
+        assert!(
+            balanced_count >= 40,
+            "only {balanced_count} problems were balanced"
+        );
+    }
 
     /// W = J·S for S = [I 0; 0 −I] (a sign: S² = I): the Newton–Schulz step accepts it and
     /// returns it unchanged; for S = 2·[I 0; 0 −I] (‖I − S²‖_F = 3√(2h)) it refuses.
