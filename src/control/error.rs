@@ -189,11 +189,25 @@ pub(crate) fn check_shape(
     Ok(())
 }
 
+/// Whether every entry of `a` is finite: by columns, as a bitwise fold over contiguous ones
+/// (vectorised; a scan with an exit branch per entry cost an n = 17 CARE solve's validation
+/// about 1 µs over its dozen checks).
+pub(crate) fn all_finite(a: faer::MatRef<'_, f64>) -> bool {
+    let ok = |x: f64| x.abs() <= f64::MAX;
+    (0..a.ncols()).all(|j| match a.col(j).try_as_col_major() {
+        Some(c) => c.as_slice().iter().fold(true, |acc, &x| acc & ok(x)),
+        None => (0..a.nrows()).all(|i| ok(a[(i, j)])),
+    })
+}
+
 /// `NonFinite` at the first NaN or infinite entry of `a` (column-major order).
 pub(crate) fn check_finite(
     name: &'static str,
     a: faer::MatRef<'_, f64>,
 ) -> Result<(), ControlError> {
+    if all_finite(a) {
+        return Ok(());
+    }
     for j in 0..a.ncols() {
         for i in 0..a.nrows() {
             if !a[(i, j)].is_finite() {

@@ -164,11 +164,22 @@ fn least_squares_with<R: Reflect>(
             // v = a[j.., j] (v₀ = 1); columns j+1.. of A, then every column of B
             let (head, tail) = a.split_at_mut((j + 1) * m);
             let v = &head[j * m + j..];
-            for c in tail.chunks_exact_mut(m) {
-                ops.apply(v, tau, &mut c[j..]);
-            }
-            for c in b.chunks_exact_mut(m) {
-                ops.apply(v, tau, &mut c[j..]);
+            // four columns at a time (their dot products' chains side by side)
+            let mut cols = tail.chunks_exact_mut(m).chain(b.chunks_exact_mut(m));
+            loop {
+                let group: [Option<&mut [f64]>; 4] = std::array::from_fn(|_| cols.next());
+                if let [Some(c0), Some(c1), Some(c2), Some(c3)] = group {
+                    ops.apply4(
+                        v,
+                        tau,
+                        [&mut c0[j..], &mut c1[j..], &mut c2[j..], &mut c3[j..]],
+                    );
+                } else {
+                    for c in group.into_iter().flatten() {
+                        ops.apply(v, tau, &mut c[j..]);
+                    }
+                    break;
+                }
             }
         }
         a[j * m + j] = beta;
@@ -195,9 +206,18 @@ fn least_squares_with<R: Reflect>(
 /// c ← (I − τvvᵀ)c with the dot product of [`dot`], each operation rounded as written (no
 /// fused multiply–adds): the AVX2 kernel, its four partial sums in one vector, gives the
 /// portable kernel's bits (a test). LLVM had compiled the portable loops for two lanes; on four
-/// the whole n = 17 CARE solve went 102.4 → 100.3 µs (minimum of 8 alternating runs).
+/// the whole n = 17 CARE solve went 102.4 → 100.3 µs (minimum of 8 alternating runs). Four
+/// columns at a time ([`Reflect::apply4`]), the four dot products' chains side by side and v
+/// loaded once for them: the same bits, 120.4 → 119.5 µs (Zen 3 EPYC, minimum of 6).
 trait Reflect: Copy {
     fn apply(self, v: &[f64], tau: f64, c: &mut [f64]);
+    /// [`Self::apply`] to four columns, each with the same operations as alone
+    #[inline(always)]
+    fn apply4(self, v: &[f64], tau: f64, c: [&mut [f64]; 4]) {
+        for c in c {
+            self.apply(v, tau, c);
+        }
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -241,6 +261,42 @@ impl Reflect for Avx2 {
         }
         for (y, &x) in ct.iter_mut().zip(vt) {
             *y -= t * x;
+        }
+    }
+
+    #[inline(always)]
+    fn apply4(self, v: &[f64], tau: f64, c: [&mut [f64]; 4]) {
+        use pulp::Simd;
+        let s = self.0;
+        let (vh, vt) = pulp::x86::V3::as_simd_f64s(v);
+        let nh = vh.len();
+        let [c0, c1, c2, c3] = c;
+        let cs = [c0, c1, c2, c3];
+        let mut acc = [s.splat_f64s(0.0); 4];
+        for (b, x) in vh.iter().enumerate() {
+            for q in 0..4 {
+                let y = pulp::x86::V3::as_simd_f64s(&cs[q][..4 * nh]).0[b];
+                acc[q] = s.add_f64s(acc[q], s.mul_f64s(*x, y));
+            }
+        }
+        let mut t = [0.0f64; 4];
+        for q in 0..4 {
+            let [s0, s1, s2, s3]: [f64; 4] = pulp::cast(acc[q]);
+            let mut d = (s0 + s2) + (s1 + s3);
+            for (x, y) in vt.iter().zip(&cs[q][4 * nh..]) {
+                d += x * y;
+            }
+            t[q] = tau * d;
+        }
+        for q in 0..4 {
+            let tv = s.splat_f64s(t[q]);
+            let (ch, ct) = pulp::x86::V3::as_mut_simd_f64s(&mut *cs[q]);
+            for (y, x) in ch.iter_mut().zip(vh) {
+                *y = s.sub_f64s(*y, s.mul_f64s(tv, *x));
+            }
+            for (y, &x) in ct.iter_mut().zip(vt) {
+                *y -= t[q] * x;
+            }
         }
     }
 }
@@ -350,7 +406,8 @@ mod tests {
     }
 
     /// The AVX2 reflector gives the portable kernel's bits (columns with and without a tail
-    /// after the vectors of four).
+    /// after the vectors of four; column counts with and without a last group of fewer than
+    /// four).
     #[test]
     fn kernels_agree_bit_for_bit() {
         let mut s = 3u64;

@@ -2,7 +2,7 @@
 //! equations, method, references and FAQ).
 #![allow(non_snake_case)]
 
-use super::error::{check_finite, check_shape, ControlError};
+use super::error::{all_finite, check_finite, check_shape, ControlError};
 use super::householder::SumOfSquares;
 use super::lyapunov::{LyapunovOperator, RealSchur};
 use super::product::{matmul, mm};
@@ -216,10 +216,6 @@ fn sym(m: MatRef<'_, f64>) -> Mat<f64> {
 
 fn scaled(m: MatRef<'_, f64>, s: f64) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| s * m[(i, j)])
-}
-
-fn all_finite(m: MatRef<'_, f64>) -> bool {
-    (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
 }
 
 /// Symmetric part of `m` after checking ‖M − Mᵀ‖_F ≤ 100·n·ε·‖M‖_F.
