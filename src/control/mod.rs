@@ -185,6 +185,11 @@
 //! bulge updates, the least squares' reflectors) are explicit AVX2 vectors, rounded as written,
 //! so the portable and vector kernels give the same bits.
 //!
+//! An n = 17 CARE solve makes about 70 allocations of 1–10 KB. glibc serves them from its large
+//! bins and consolidates its fast bins on each: 4 µs of a 122 µs solve on a Zen 3 EPYC. The
+//! `skyhook` binary and the benchmarks therefore allocate with mimalloc; the library sets no
+//! allocator, so a program that links it chooses its own.
+//!
 //! faer's high-level calls (`Mat::qr`, `&a * &b`, `eigenvalues`, …) take the global parallelism
 //! setting. `Mat::qr` then handed work to the thread pool even at order 34 (its blocked
 //! Householder update); the least-squares extraction of X therefore calls faer's low-level QR
