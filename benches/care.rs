@@ -1,6 +1,7 @@
 //! CARE solve time on seeded random stabilisable systems (`control::benchmarks::random_care`),
 //! n = 17, 50, 100, 200, 400 with m ≈ n/6. Short profile: 10 samples.
 // the binary's allocator (see Cargo.toml), so that the times are those of the command line
+#[cfg(feature = "mimalloc")]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -3,6 +3,7 @@
 //! method (`skyhook::analysis::frequency_response`). python-control takes about 11 ms for this
 //! size (figure from the project brief, not measured here).
 // the binary's allocator (see Cargo.toml), so that the times are those of the command line
+#[cfg(feature = "mimalloc")]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

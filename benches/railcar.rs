@@ -2,6 +2,7 @@
 //! wall second (one core): 10 s of the Fig 7 test-plant run (vertical 1 Hz, 5 mm) with the
 //! sampled LQR, RK4 at a quarter of the 16.7 ms control period.
 // the binary's allocator (see Cargo.toml), so that the times are those of the command line
+#[cfg(feature = "mimalloc")]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -1,6 +1,7 @@
 //! Simulator speed on the thesis cases, in simulated seconds per wall second (criterion's
 //! "elements/s" with one element per simulated second). Short CI profile: 10 samples, 3 s.
 // the binary's allocator (see Cargo.toml), so that the times are those of the command line
+#[cfg(feature = "mimalloc")]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -4,6 +4,7 @@
 use std::process::ExitCode;
 
 // (why: Cargo.toml, at the dependency)
+#[cfg(feature = "mimalloc")]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

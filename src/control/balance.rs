@@ -170,7 +170,10 @@ pub(crate) fn hamiltonian_scaling(
 
 /// T⁻¹AT for T = diag(t) (exact for powers of two).
 pub(crate) fn similar(a: MatRef<'_, f64>, t: &[f64]) -> Mat<f64> {
-    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] * t[j] / t[i])
+    // one multiplication by the exact power of two t_j/t_i (the t are within 2^±400): the
+    // product is exact unless it is itself subnormal or overflows (a·t_j first could overflow
+    // or underflow on the way to a normal result)
+    Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] * (t[j] / t[i]))
 }
 
 /// T⁻¹B.
@@ -180,7 +183,8 @@ pub(crate) fn left(b: MatRef<'_, f64>, t: &[f64]) -> Mat<f64> {
 
 /// TQT.
 pub(crate) fn congruent(q: MatRef<'_, f64>, t: &[f64]) -> Mat<f64> {
-    Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] * t[i] * t[j])
+    // (one multiplication by the exact t_i·t_j, as in `similar`)
+    Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] * (t[i] * t[j]))
 }
 
 /// TN.

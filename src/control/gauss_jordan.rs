@@ -717,7 +717,8 @@ mod tests {
                 let want = reference(&w, n).expect("regular");
                 let mut out = vec![0.0; n * n];
                 inverse_logdet(&w, n, &mut ws, &mut out).expect("regular");
-                assert_eq!(out, want, "n={n} seed={seed}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&out), bits(&want), "n={n} seed={seed}");
             }
         }
     }

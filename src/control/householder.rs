@@ -427,7 +427,12 @@ mod tests {
                     b: &mut b1,
                     k,
                 });
-                assert_eq!((a1, b1), (a0, b0), "m={m} n={n}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    (bits(&a1), bits(&b1)),
+                    (bits(&a0), bits(&b0)),
+                    "m={m} n={n}"
+                );
             }
         }
     }

@@ -291,6 +291,9 @@ struct Reduced {
     f: Mat<f64>,
     /// ‖Q̃‖_F, ‖Ã‖_F and ‖G‖_F, taken once (the scaling factor and every CARE residual use them)
     norms: [f64; 3],
+    /// N R⁻¹ Nᵀ with a cross term (its norm scales the PSD test's tolerance; [`balanced`]
+    /// repeats the test in the balanced coordinates)
+    nrn: Option<Mat<f64>>,
 }
 
 fn validate(
@@ -347,8 +350,8 @@ fn validate(
         })?;
     let f = lower_factor_solve(&llt, b);
     let g = gram(f.as_ref());
-    let (at, qt, nt) = match nmat {
-        None => (a.to_owned(), q.clone(), None),
+    let (at, qt, nt, nrn) = match nmat {
+        None => (a.to_owned(), q.clone(), None, None),
         Some(nm) => {
             let rinv_nt = llt.solve(nm.transpose());
             let nrn = sym(mm(nm, rinv_nt.as_ref()).as_ref());
@@ -357,7 +360,7 @@ fn validate(
             if s.require_psd_q {
                 check_psd(qt.as_ref(), fro(q.as_ref()).max(fro(nrn.as_ref())))?;
             }
-            (at, qt, Some(nm.transpose().to_owned()))
+            (at, qt, Some(nm.transpose().to_owned()), Some(nrn))
         }
     };
     // (without N, Q̃ is Q)
@@ -382,6 +385,7 @@ fn validate(
         qt,
         g,
         f,
+        nrn,
     })
 }
 
@@ -1172,11 +1176,15 @@ pub fn solve_care(
 /// independent review: 8 of 180 graded DAREs, which SciPy solves; SciPy balances by default).
 ///
 /// The reduced data are the validated problem's, scaled the same way (T⁻¹ÃT, TQ̃T, T⁻¹GT⁻¹,
-/// T⁻¹F), rather than validated again from the scaled input: every entry of the reduction is
-/// formed by the same operations on operands scaled by powers of two, so the two are the same
-/// numbers (outside the subnormal range, where a scaling may round), and the checks passed by
-/// the caller's problem hold for the balanced one as stated (a congruence keeps Q̃'s inertia).
-/// (Validating again cost an n = 17 solve 2 µs more than this scaling, measured.)
+/// T⁻¹F, TNRN T), rather than validated again from the scaled input: every entry of the
+/// reduction is formed by the same operations on operands scaled by powers of two, so the two
+/// are the same numbers (outside the subnormal range, where a scaling may round). Of the
+/// validation's tests only one is not invariant under the scaling: Q̃ ⪰ 0 up to the tolerance
+/// n·ε·max(‖Q‖_F, ‖NR⁻¹Nᵀ‖_F), whose norms change with T. It is repeated on the balanced data,
+/// and when it fails there the problem is solved as given, as before (an independent review
+/// found 91 of 2 991 graded problems with a cross term whose Q̃, −4e-4 relative to its norm in
+/// the balanced coordinates, passed only in the caller's, swamped by ‖Q‖ ≈ 1e18). (Validating
+/// again cost an n = 17 solve 2 µs more, measured; the repeated test costs nothing measurable.)
 fn balanced(p: &Reduced, s: &RiccatiSettings) -> Option<(Reduced, Vec<f64>)> {
     if !s.balance {
         return None;
@@ -1202,21 +1210,33 @@ fn balanced(p: &Reduced, s: &RiccatiSettings) -> Option<(Reduced, Vec<f64>)> {
         congruent(p.g.as_ref(), &tinv),
         left(p.f.as_ref(), &t),
     );
+    let nrn = p.nrn.as_ref().map(|m| congruent(m.as_ref(), &t));
     let finite = [&data.a, &data.b, &data.q, &at, &qt, &g, &f]
         .iter()
         .all(|m| all_finite(m.as_ref()))
-        && data.nt.as_ref().is_none_or(|m| all_finite(m.as_ref()));
+        && data.nt.as_ref().is_none_or(|m| all_finite(m.as_ref()))
+        && nrn.as_ref().is_none_or(|m| all_finite(m.as_ref()));
     if !finite {
         return None;
     }
+    let nq = fro(qt.as_ref());
+    if s.require_psd_q {
+        // the validation's test, with its scale, in the balanced coordinates
+        let scale = match &nrn {
+            Some(nrn) => fro(data.q.as_ref()).max(fro(nrn.as_ref())),
+            None => nq,
+        };
+        check_psd(qt.as_ref(), scale).ok()?;
+    }
     let pb = Reduced {
         n: p.n,
-        norms: [fro(qt.as_ref()), fro(at.as_ref()), fro(g.as_ref())],
+        norms: [nq, fro(at.as_ref()), fro(g.as_ref())],
         d: data,
         at,
         qt,
         g,
         f,
+        nrn,
     };
     Some((pb, t))
 }
@@ -1950,45 +1970,68 @@ mod tests {
     use super::*;
 
     /// The balanced problem, scaled from the validated one, is bit for bit the problem that
-    /// validating the scaled input gives ([`balanced`]'s claim), with and without a cross
-    /// term, on graded random problems (state scales 2^±20, so that T ≠ I). A mismatch in one
-    /// operation of the reduction's order fails it (checked by scaling G by T instead of T⁻¹).
+    /// validating the scaled input gives ([`balanced`]'s claim), and it is refused exactly
+    /// when that validation fails (the PSD test's tolerance is not invariant under the
+    /// scaling). Two families of graded problems (state scales 2^±20, and 2^±10 to 2^±30 with
+    /// entries in quarters, the second from an independent review, which found the cases
+    /// where only the balanced coordinates show Q̃'s negative eigenvalue), with and without a
+    /// cross term. A mismatch in one operation of the reduction's order fails it (checked by
+    /// scaling G by T instead of T⁻¹), and so does dropping the repeated PSD test (checked).
     #[test]
     fn balancing_scales_the_validated_problem_exactly() {
+        use super::super::balance::{congruent, left, right_scale, similar};
         use crate::control::test_lcg as lcg;
         let s = RiccatiSettings::default();
-        let mut balanced_count = 0;
-        for seed in 0..40u64 {
+        let (mut balanced_count, mut refused) = (0, 0);
+        for seed in 0..440u64 {
             let mut st = seed + 1;
-            let (n, m) = (2 + (seed as usize % 9), 1 + (seed as usize % 3));
-            let grade: Vec<f64> = (0..n)
-                .map(|i| 2f64.powi((i as i32 * 40) / n as i32 - 20))
-                .collect();
-            let a = Mat::from_fn(n, n, |i, j| lcg(&mut st) * grade[i] / grade[j]);
-            let b = Mat::from_fn(n, m, |i, _| lcg(&mut st) * grade[i]);
-            let c = Mat::from_fn(n, n, |_, j| lcg(&mut st) / grade[j]);
-            let q = mm(c.transpose(), c.as_ref());
-            let l = Mat::from_fn(m, m, |i, j| {
-                if i == j {
-                    1.0 + lcg(&mut st).abs()
-                } else {
-                    0.1 * lcg(&mut st)
-                }
-            });
-            let r = mm(l.as_ref(), l.transpose());
-            // a cross term small enough to keep Q − N R⁻¹ Nᵀ positive semidefinite
-            let nm = Mat::from_fn(n, m, |i, _| 1e-3 * lcg(&mut st) / grade[i]);
+            let (n, m, a, b, q, r, nm);
+            if seed < 40 {
+                (n, m) = (2 + (seed as usize % 9), 1 + (seed as usize % 3));
+                let grade: Vec<f64> = (0..n)
+                    .map(|i| 2f64.powi((i as i32 * 40) / n as i32 - 20))
+                    .collect();
+                a = Mat::from_fn(n, n, |i, j| lcg(&mut st) * grade[i] / grade[j]);
+                b = Mat::from_fn(n, m, |i, _| lcg(&mut st) * grade[i]);
+                let c = Mat::from_fn(n, n, |_, j| lcg(&mut st) / grade[j]);
+                q = mm(c.transpose(), c.as_ref());
+                let l = Mat::from_fn(m, m, |i, j| {
+                    if i == j {
+                        1.0 + lcg(&mut st).abs()
+                    } else {
+                        0.1 * lcg(&mut st)
+                    }
+                });
+                r = mm(l.as_ref(), l.transpose());
+                // small enough to keep Q − N R⁻¹ Nᵀ positive semidefinite
+                nm = Mat::from_fn(n, m, |i, _| 1e-3 * lcg(&mut st) / grade[i]);
+            } else {
+                (n, m) = (2 + (seed as usize % 2), 1);
+                let span = [20.0, 40.0, 60.0][seed as usize % 3];
+                let grade: Vec<f64> = (0..n)
+                    .map(|i| 2f64.powi(((i as f64 / (n - 1) as f64 - 0.5) * span) as i32))
+                    .collect();
+                let mut quarter = || (lcg(&mut st) * 8.0).round() / 4.0;
+                a = Mat::from_fn(n, n, |i, j| quarter() * grade[i] / grade[j]);
+                b = Mat::from_fn(n, m, |i, _| quarter() * grade[i]);
+                let c = Mat::from_fn(n, n, |_, j| quarter() / grade[j]);
+                q = mm(c.transpose(), c.as_ref());
+                r = Mat::<f64>::identity(m, m);
+                nm = Mat::from_fn(n, m, |i, _| quarter() / 8.0 / grade[i]);
+            }
             for with_n in [false, true] {
                 let nref = with_n.then_some(nm.as_ref());
                 let Ok(p) = validate(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), nref, &s)
                 else {
                     continue;
                 };
-                let Some((pb, t)) = balanced(&p, &s) else {
+                let Some(t) = super::super::balance::hamiltonian_scaling(
+                    p.at.as_ref(),
+                    p.g.as_ref(),
+                    p.qt.as_ref(),
+                ) else {
                     continue;
                 };
-                balanced_count += 1;
-                use super::super::balance::{congruent, left, right_scale, similar};
                 let nb = nref.map(|x| right_scale(x, &t));
                 let pv = validate(
                     similar(a.as_ref(), &t).as_ref(),
@@ -1997,8 +2040,23 @@ mod tests {
                     r.as_ref(),
                     nb.as_ref().map(|x| x.as_ref()),
                     &s,
-                )
-                .expect("the balanced problem validates");
+                );
+                let (pb, pv) = match (balanced(&p, &s), pv) {
+                    (Some((pb, tb)), Ok(pv)) => {
+                        assert_eq!(tb, t);
+                        (pb, pv)
+                    }
+                    (None, Err(_)) => {
+                        refused += 1;
+                        continue;
+                    }
+                    (b, v) => panic!(
+                        "seed {seed} N {with_n}: balanced {} but the scaled validation {}",
+                        if b.is_some() { "accepted" } else { "refused" },
+                        if v.is_ok() { "passes" } else { "fails" }
+                    ),
+                };
+                balanced_count += 1;
                 let same = |x: &Mat<f64>, y: &Mat<f64>, what: &str| {
                     assert_eq!(x.nrows(), y.nrows());
                     assert_eq!(x.ncols(), y.ncols());
@@ -2020,18 +2078,23 @@ mod tests {
                 same(&pb.d.b, &pv.d.b, "B");
                 same(&pb.d.q, &pv.d.q, "Q");
                 same(&pb.d.r, &pv.d.r, "R");
-                match (&pb.d.nt, &pv.d.nt) {
-                    (Some(x), Some(y)) => same(x, y, "Nᵀ"),
-                    (None, None) => {}
+                match (&pb.d.nt, &pv.d.nt, &pb.nrn, &pv.nrn) {
+                    (Some(x), Some(y), Some(u), Some(v)) => {
+                        same(x, y, "Nᵀ");
+                        same(u, v, "NR⁻¹Nᵀ");
+                    }
+                    (None, None, None, None) => {}
                     _ => panic!("seed {seed}: cross term lost"),
                 }
                 assert_eq!(pb.norms.map(f64::to_bits), pv.norms.map(f64::to_bits));
             }
         }
         assert!(
-            balanced_count >= 40,
+            balanced_count >= 100,
             "only {balanced_count} problems were balanced"
         );
+        assert!(refused >= 1, "no problem exercised the repeated PSD test");
+        eprintln!("{balanced_count} balanced, {refused} refused in the balanced coordinates");
     }
 
     /// W = J·S for S = [I 0; 0 −I] (a sign: S² = I): the Newton–Schulz step accepts it and

@@ -640,7 +640,13 @@ mod tests {
             #[cfg(target_arch = "x86_64")]
             if let Some(simd) = pulp::x86::V3::try_new() {
                 let got = simd.vectorize(Dispatched { simd, m: &m, n });
-                assert_eq!(got, want, "n={n}");
+                let bits = |r: &Option<(Vec<f64>, Vec<f64>)>| {
+                    r.as_ref().map(|(u, t)| {
+                        let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        (b(u), b(t))
+                    })
+                };
+                assert_eq!(bits(&got), bits(&want), "n={n}");
             }
             assert!(want.is_some(), "n={n}");
         }
