@@ -1176,7 +1176,7 @@ pub fn solve_care(
 /// independent review: 8 of 180 graded DAREs, which SciPy solves; SciPy balances by default).
 ///
 /// The reduced data are the validated problem's, scaled the same way (T⁻¹ÃT, TQ̃T, T⁻¹GT⁻¹,
-/// T⁻¹F, TNRN T), rather than validated again from the scaled input: every entry of the
+/// T⁻¹F, T·NR⁻¹Nᵀ·T), rather than validated again from the scaled input: every entry of the
 /// reduction is formed by the same operations on operands scaled by powers of two, so the two
 /// are the same numbers (outside the subnormal range, where a scaling may round). Of the
 /// validation's tests only one is not invariant under the scaling: Q̃ ⪰ 0 up to the tolerance
