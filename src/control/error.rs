@@ -193,11 +193,17 @@ pub(crate) fn check_shape(
 /// (vectorised; a scan with an exit branch per entry cost an n = 17 CARE solve's validation
 /// about 1 µs over its dozen checks).
 pub(crate) fn all_finite(a: faer::MatRef<'_, f64>) -> bool {
-    let ok = |x: f64| x.abs() <= f64::MAX;
     (0..a.ncols()).all(|j| match a.col(j).try_as_col_major() {
-        Some(c) => c.as_slice().iter().fold(true, |acc, &x| acc & ok(x)),
-        None => (0..a.nrows()).all(|i| ok(a[(i, j)])),
+        Some(c) => all_finite_slice(c.as_slice()),
+        None => (0..a.nrows()).all(|i| a[(i, j)].is_finite()),
     })
+}
+
+/// Whether every entry of `v` is finite, as a bitwise fold without an exit branch (|x| ≤ MAX
+/// is false exactly for NaN and ±∞), which LLVM vectorises.
+#[inline(always)]
+pub(crate) fn all_finite_slice(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, &x| ok & (x.abs() <= f64::MAX))
 }
 
 /// `NonFinite` at the first NaN or infinite entry of `a` (column-major order).

@@ -212,8 +212,8 @@ fn kernel<K: Lanes>(
             out[s + r * n] = v;
         }
     }
-    // (a bitwise fold, vectorised: `all` with its exit branch per entry cost 0.4 µs at order 34)
-    if out.iter().fold(true, |ok, &v| ok & (v.abs() <= f64::MAX)) {
+    // (vectorised: `all` with its exit branch per entry cost 0.4 µs at order 34)
+    if super::error::all_finite_slice(out) {
         Some(det.value())
     } else {
         None
@@ -345,7 +345,7 @@ fn sweep2<K: Lanes, const NB: usize>(
 ) {
     let c1: &[K::V; NB] = c1.try_into().expect("NB vectors");
     let c2: &[K::V; NB] = c2.try_into().expect("NB vectors");
-    let mut cols = t
+    let cols = t
         .chunks_exact_mut(np)
         .enumerate()
         .filter(|(j, _)| *j != s.k && *j != s.k + 1)
@@ -353,10 +353,9 @@ fn sweep2<K: Lanes, const NB: usize>(
     // four columns at a time: the pivot columns' vectors are loaded once per four columns
     // (NB = 9 at order 34: the 2·NB of them do not fit the 16 vector registers beside a
     // column, and were reloaded from the stack for every column)
-    loop {
-        let group: [Option<&mut [f64]>; 4] = std::array::from_fn(|_| cols.next());
-        if let [Some(a), Some(b), Some(c), Some(d)] = group {
-            let cj = [a, b, c, d];
+    super::in_fours(
+        cols,
+        |cj| {
             let g: [(f64, f64, f64); 4] = std::array::from_fn(|q| pair_scalars(s, cj[q]));
             let g1v: [K::V; 4] = std::array::from_fn(|q| lanes.splat(g[q].0));
             let g2v: [K::V; 4] = std::array::from_fn(|q| lanes.splat(g[q].1));
@@ -371,20 +370,18 @@ fn sweep2<K: Lanes, const NB: usize>(
                 cj[q][s.p] = g[q].2;
                 cj[q][s.q] = g[q].1;
             }
-        } else {
-            for cj in group.into_iter().flatten() {
-                let (g1, g2, tp) = pair_scalars(s, cj);
-                let (g1v, g2v) = (lanes.splat(g1), lanes.splat(g2));
-                let vs = lanes.cast_mut(cj);
-                for b in 0..NB {
-                    vs[b] = lanes.mul_add(g2v, c2[b], lanes.mul_add(g1v, c1[b], vs[b]));
-                }
-                cj[s.p] = tp;
-                cj[s.q] = g2;
+        },
+        |cj| {
+            let (g1, g2, tp) = pair_scalars(s, cj);
+            let (g1v, g2v) = (lanes.splat(g1), lanes.splat(g2));
+            let vs = lanes.cast_mut(cj);
+            for b in 0..NB {
+                vs[b] = lanes.mul_add(g2v, c2[b], lanes.mul_add(g1v, c1[b], vs[b]));
             }
-            return;
-        }
-    }
+            cj[s.p] = tp;
+            cj[s.q] = g2;
+        },
+    );
 }
 
 /// The scalars of steps k and k + 1 on one column (see [`sweep2`]): g₁, g₂ and the new T[p, j].
@@ -717,7 +714,7 @@ mod tests {
                 let want = reference(&w, n).expect("regular");
                 let mut out = vec![0.0; n * n];
                 inverse_logdet(&w, n, &mut ws, &mut out).expect("regular");
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                let bits = crate::control::test_bits;
                 assert_eq!(bits(&out), bits(&want), "n={n} seed={seed}");
             }
         }

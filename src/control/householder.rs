@@ -165,22 +165,13 @@ fn least_squares_with<R: Reflect>(
             let (head, tail) = a.split_at_mut((j + 1) * m);
             let v = &head[j * m + j..];
             // four columns at a time (their dot products' chains side by side)
-            let mut cols = tail.chunks_exact_mut(m).chain(b.chunks_exact_mut(m));
-            loop {
-                let group: [Option<&mut [f64]>; 4] = std::array::from_fn(|_| cols.next());
-                if let [Some(c0), Some(c1), Some(c2), Some(c3)] = group {
-                    ops.apply4(
-                        v,
-                        tau,
-                        [&mut c0[j..], &mut c1[j..], &mut c2[j..], &mut c3[j..]],
-                    );
-                } else {
-                    for c in group.into_iter().flatten() {
-                        ops.apply(v, tau, &mut c[j..]);
-                    }
-                    break;
-                }
-            }
+            super::in_fours(
+                tail.chunks_exact_mut(m)
+                    .chain(b.chunks_exact_mut(m))
+                    .map(|c| &mut c[j..]),
+                |c4| ops.apply4(v, tau, c4),
+                |c| ops.apply(v, tau, c),
+            );
         }
         a[j * m + j] = beta;
     }
@@ -427,7 +418,7 @@ mod tests {
                     b: &mut b1,
                     k,
                 });
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                let bits = crate::control::test_bits;
                 assert_eq!(
                     (bits(&a1), bits(&b1)),
                     (bits(&a0), bits(&b0)),

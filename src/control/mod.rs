@@ -245,6 +245,33 @@
 //! [`kalman`] (filter gain by the dual CARE), [`discretize`] (ZOH and sampled-LQR weights),
 //! [`benchmarks`] (CAREX/DAREX generators and seeded random systems).
 
+/// Calls `four` on the items of `it` four at a time and `one` on a last group of fewer, in
+/// order (the small kernels' column loops, which share each load of their common vectors
+/// among four columns: `gauss_jordan`, `householder`).
+#[inline(always)]
+pub(crate) fn in_fours<T>(
+    mut it: impl Iterator<Item = T>,
+    mut four: impl FnMut([T; 4]),
+    mut one: impl FnMut(T),
+) {
+    loop {
+        let group: [Option<T>; 4] = std::array::from_fn(|_| it.next());
+        if let [Some(a), Some(b), Some(c), Some(d)] = group {
+            four([a, b, c, d]);
+        } else {
+            group.into_iter().flatten().for_each(&mut one);
+            return;
+        }
+    }
+}
+
+/// The bit patterns of `v`, for the tests that require the same bits (`==` on `f64` would
+/// take −0.0 for 0.0).
+#[cfg(test)]
+pub(crate) fn test_bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
 /// The seeded generator of the control modules' unit tests: a 64-bit LCG (Knuth's MMIX
 /// constants), uniform in [−1, 1).
 #[cfg(test)]

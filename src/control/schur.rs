@@ -641,10 +641,8 @@ mod tests {
             if let Some(simd) = pulp::x86::V3::try_new() {
                 let got = simd.vectorize(Dispatched { simd, m: &m, n });
                 let bits = |r: &Option<(Vec<f64>, Vec<f64>)>| {
-                    r.as_ref().map(|(u, t)| {
-                        let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                        (b(u), b(t))
-                    })
+                    use crate::control::test_bits as b;
+                    r.as_ref().map(|(u, t)| (b(u), b(t)))
                 };
                 assert_eq!(bits(&got), bits(&want), "n={n}");
             }
