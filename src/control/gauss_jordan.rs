@@ -202,21 +202,60 @@ fn kernel<K: Lanes>(
         finish_column(lanes, &mut t[(k + 1) * np..(k + 2) * np], q, r2, c2);
         k += 2;
     }
-    // W⁻¹[r, s] = T[p(r), q(s)] with q = p⁻¹, symmetrised (the diagonal is exact: (x + x)/2)
-    for s in 0..n {
+    // W⁻¹[r, s] = T[p(r), q(s)] with q = p⁻¹: column s gathered from column q(s) of T, then
+    // symmetrised, (X + Xᵀ)/2 (the diagonal too, as (x + x)/2)
+    for (s, o) in out.chunks_exact_mut(n).enumerate() {
         let ts = &t[inv_row[s] * np..(inv_row[s] + 1) * np];
-        let ps = piv_row[s];
-        for r in s..n {
-            let v = 0.5 * (ts[piv_row[r]] + t[ps + inv_row[r] * np]);
-            out[r + s * n] = v;
-            out[s + r * n] = v;
+        for (o, &pr) in o.iter_mut().zip(piv_row.iter()) {
+            *o = ts[pr];
         }
     }
+    symmetrise(lanes, out, n);
     // (vectorised: `all` with its exit branch per entry cost 0.4 µs at order 34)
     if super::error::all_finite_slice(out) {
         Some(det.value())
     } else {
         None
+    }
+}
+
+/// X ← (X + Xᵀ)/2 for the n×n column-major `x`, entry by entry 0.5·(X[r, s] + X[s, r]) (the
+/// diagonal as 0.5·(x + x)): 4×4 blocks against their transposes in vector registers, the
+/// last n mod 4 rows and columns entry by entry (the same operations in both). It replaced one
+/// entry-wise pass over the triangle that read the table through both permutations, with
+/// two scattered stores per pair: order-34 inverse 6.05 → 5.93 µs on a Zen 3 EPYC.
+#[inline(always)]
+fn symmetrise<K: Lanes>(lanes: K, x: &mut [f64], n: usize) {
+    let nb = n / 4;
+    let load = |x: &[f64], i: usize, j: usize| -> [K::V; 4] {
+        std::array::from_fn(|c| lanes.cast(&x[i + (j + c) * n..i + (j + c) * n + 4])[0])
+    };
+    let store = |x: &mut [f64], i: usize, j: usize, v: [K::V; 4]| {
+        for (c, v) in v.into_iter().enumerate() {
+            lanes.cast_mut(&mut x[i + (j + c) * n..i + (j + c) * n + 4])[0] = v;
+        }
+    };
+    for jb in 0..nb {
+        for ib in jb..nb {
+            let (i, j) = (4 * ib, 4 * jb);
+            let a = load(x, i, j);
+            let bt = lanes.transpose4(load(x, j, i));
+            let l: [K::V; 4] = std::array::from_fn(|c| lanes.half_sum(a[c], bt[c]));
+            if ib == jb {
+                store(x, i, j, l);
+            } else {
+                store(x, i, j, l);
+                store(x, j, i, lanes.transpose4(l));
+            }
+        }
+    }
+    for s in 0..n {
+        for r in (4 * nb).max(s)..n {
+            let (lo, up) = (r + s * n, s + r * n);
+            let v = 0.5 * (x[lo] + x[up]);
+            x[lo] = v;
+            x[up] = v;
+        }
     }
 }
 
@@ -426,6 +465,10 @@ trait Lanes: Copy {
     /// |a|·b
     fn abs_mul(self, a: Self::V, b: Self::V) -> Self::V;
     fn reduce_max(self, a: Self::V) -> f64;
+    /// 0.5·(a + b)
+    fn half_sum(self, a: Self::V, b: Self::V) -> Self::V;
+    /// the transpose of the 4×4 block whose columns are `m` (four lanes only)
+    fn transpose4(self, m: [Self::V; 4]) -> [Self::V; 4];
     /// a slice whose length is a multiple of `W` as vectors
     fn cast(self, s: &[f64]) -> &[Self::V];
     fn cast_mut(self, s: &mut [f64]) -> &mut [Self::V];
@@ -460,6 +503,14 @@ impl Lanes for Portable {
     #[inline(always)]
     fn reduce_max(self, a: [f64; 4]) -> f64 {
         a.into_iter().fold(0.0, f64::max)
+    }
+    #[inline(always)]
+    fn half_sum(self, a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+        std::array::from_fn(|q| 0.5 * (a[q] + b[q]))
+    }
+    #[inline(always)]
+    fn transpose4(self, m: [[f64; 4]; 4]) -> [[f64; 4]; 4] {
+        std::array::from_fn(|c| std::array::from_fn(|r| m[r][c]))
     }
     #[inline(always)]
     fn cast(self, s: &[f64]) -> &[[f64; 4]] {
@@ -504,6 +555,31 @@ macro_rules! pulp_lanes {
             #[inline(always)]
             fn reduce_max(self, a: $v) -> f64 {
                 pulp::Simd::reduce_max_f64s(self.0, a)
+            }
+            #[inline(always)]
+            fn half_sum(self, a: $v, b: $v) -> $v {
+                let s = self.0;
+                pulp::Simd::mul_f64s(
+                    s,
+                    pulp::Simd::splat_f64s(s, 0.5),
+                    pulp::Simd::add_f64s(s, a, b),
+                )
+            }
+            #[inline(always)]
+            fn transpose4(self, m: [$v; 4]) -> [$v; 4] {
+                let avx = self.0.avx;
+                let m: [core::arch::x86_64::__m256d; 4] = m.map(pulp::cast);
+                let t0 = avx._mm256_unpacklo_pd(m[0], m[1]);
+                let t1 = avx._mm256_unpackhi_pd(m[0], m[1]);
+                let t2 = avx._mm256_unpacklo_pd(m[2], m[3]);
+                let t3 = avx._mm256_unpackhi_pd(m[2], m[3]);
+                [
+                    avx._mm256_permute2f128_pd::<0x20>(t0, t2),
+                    avx._mm256_permute2f128_pd::<0x20>(t1, t3),
+                    avx._mm256_permute2f128_pd::<0x31>(t0, t2),
+                    avx._mm256_permute2f128_pd::<0x31>(t1, t3),
+                ]
+                .map(pulp::cast)
             }
             #[inline(always)]
             fn cast(self, s: &[f64]) -> &[$v] {
