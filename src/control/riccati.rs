@@ -32,7 +32,8 @@ pub struct RiccatiSettings {
     /// Estimate the condition number and forward error (default true). Costs one triangular
     /// Lyapunov/Stein solve in the basis of the closed loop's real Schur form, beside the
     /// form itself and the two solves of the separation test, which run either way below
-    /// order 100.
+    /// order 100; with the estimate, the separation test's second solve (the Gramian's) is
+    /// needed only where the estimate's bound of the ratio is above 1e-3.
     pub estimate_condition: bool,
     /// Solve in the balanced state x̃ = T⁻¹x (default true; T diagonal, powers of two, from the
     /// Hamiltonian: `balance::hamiltonian_scaling`). X and K are returned in the
@@ -80,9 +81,9 @@ pub struct Certificate {
     /// ρ(Z·E): the Newton correction E at X against the gap Z⁻¹ = X₊ − X₋ between the stabilising
     /// and the anti-stabilising solution (dimensionless, invariant under a change of state
     /// coordinates; [`SEPARATION_LIMIT`] is the largest accepted). Small when X is resolved
-    /// (≤ 1.3e-4 on every solved CAREX case); below 1e-3 the cheaper upper bound ‖Z‖_F‖E‖_F
-    /// may be reported instead. NaN when not computed (orders ≥ 100 without the condition
-    /// estimate).
+    /// (≤ 1.3e-4 on every solved CAREX case); below 1e-3 a cheaper upper bound may be reported
+    /// instead: tr G·tr P·‖E‖_F with the condition estimate (P = −Ω⁻¹(I), no Gramian solved),
+    /// else ‖Z‖_F‖E‖_F. NaN when not computed (orders ≥ 100 without the condition estimate).
     pub separation: f64,
     /// Newton refinement steps accepted.
     pub refinement_steps: usize,
@@ -1013,65 +1014,39 @@ fn boundary_distance(h: MatRef<'_, f64>, discrete: bool) -> f64 {
 // ---------------------------------------------------------------------------------------------
 // the norm of Ω⁻¹, bounded from one solve (positivity of Ω⁻¹)
 
-/// Bound ‖Ω⁻¹‖ and return it with the Newton correction Ω̃⁻¹(UᵀRes U) in the Schur basis (its
-/// Frobenius norm is that of Ω⁻¹(Res)) and the gap Gramian ([`correction_and_gramian`]).
-///
-/// The bound is ‖P‖_F for P = −Ω⁻¹(I) ([`inverse_norm_bound`]), computed on the closed loop's
-/// Schur basis, Ω̃ = (U ⊗ U)ᵀ Ω (U ⊗ U), Ω̃(Y) = TᵀY + YT (DARE: TᵀYT − Y), where UᵀIU = I:
-/// one symmetric Bartels–Stewart solve with no transformation, and ‖Ω̃⁻¹(I)‖_F = ‖Ω⁻¹(I)‖_F.
-fn estimate_inverse_sep(
-    op: &LyapunovOperator,
-    n: usize,
-    res: MatRef<'_, f64>,
-    gf: MatRef<'_, f64>,
-) -> Result<(f64, Mat<f64>, Mat<f64>), ControlError> {
-    // the correction and gap-Gramian solves are independent of the bound's solve: on their
-    // own thread when the order makes a thread worth it (the results do not depend on the
-    // thread used)
-    let (cz, est) = if n >= PARALLEL_ORDER {
-        rayon::join(
-            || correction_and_gramian(op, res, gf),
-            || inverse_norm_bound(op, n),
-        )
-    } else {
-        (
-            correction_and_gramian(op, res, gf),
-            inverse_norm_bound(op, n),
-        )
-    };
-    let (corr, z) = cz?;
-    Ok((est?, corr, z))
-}
-
-/// The Newton correction Ω̃⁻¹(UᵀRes U) and the gap Gramian Z̃ of T Z̃ + Z̃ Tᵀ + UᵀGU = 0 (DARE:
-/// T Z̃ Tᵀ − Z̃ + UᵀĜU = 0), both in the closed loop's Schur basis ([`separation_ratio`]); `gf`
-/// is the factor F of G = FFᵀ, so UᵀGU = (UᵀF)(UᵀF)ᵀ costs 2n²m flops instead of 4n³.
-fn correction_and_gramian(
-    op: &LyapunovOperator,
-    res: MatRef<'_, f64>,
-    gf: MatRef<'_, f64>,
-) -> Result<(Mat<f64>, Mat<f64>), ControlError> {
+/// The Newton correction Ω̃⁻¹(UᵀRes U) in the closed loop's Schur basis (its Frobenius norm is
+/// that of Ω⁻¹(Res); [`separation_ratio`]).
+fn correction(op: &LyapunovOperator, res: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
     let n = res.nrows();
-    // the right-hand sides' lower triangles, mirrored, on plain buffers (as the matrix
-    // interface reads them; its conversions cost more than the arithmetic at n = 17)
-    // (by columns: an index split q → (q mod n, q / n) per entry cost about 1.5 µs at n = 17)
-    let lower = |m: &Mat<f64>, s: f64| -> Vec<f64> {
-        let mut v = vec![0.0; n * n];
-        for j in 0..n {
-            for (i, &x) in m.col(j).iter().enumerate().skip(j) {
-                v[i + j * n] = s * x;
-                v[j + i * n] = s * x;
-            }
-        }
-        v
-    };
     let res_t = op.to_schur_basis(res)?;
     let corr = op.solve_symmetric_in_schur_basis_buf(&lower(&res_t, 1.0), false)?;
+    Ok(MatRef::from_column_major_slice(&corr, n, n).to_owned())
+}
+
+/// The gap Gramian Z̃ of T Z̃ + Z̃ Tᵀ + UᵀGU = 0 (DARE: T Z̃ Tᵀ − Z̃ + UᵀĜU = 0) in the closed
+/// loop's Schur basis ([`separation_ratio`]); `gf` is the factor F of G = FFᵀ, so UᵀGU =
+/// (UᵀF)(UᵀF)ᵀ costs 2n²m flops instead of 4n³.
+fn gramian(op: &LyapunovOperator, gf: MatRef<'_, f64>) -> Result<Mat<f64>, ControlError> {
+    let n = gf.nrows();
     let uf = mm(op.schur().u.transpose(), gf);
     let g_t = mm(uf.as_ref(), uf.transpose());
     let z = op.solve_symmetric_in_schur_basis_buf(&lower(&g_t, -1.0), true)?;
-    let as_mat = |v: &[f64]| MatRef::from_column_major_slice(v, n, n).to_owned();
-    Ok((as_mat(&corr), as_mat(&z)))
+    Ok(MatRef::from_column_major_slice(&z, n, n).to_owned())
+}
+
+/// The lower triangle of `m` times `s`, mirrored, on a plain buffer (as the symmetric solves
+/// read it; the matrix interface's conversions cost more than the arithmetic at n = 17; by
+/// columns: an index split q → (q mod n, q / n) per entry cost about 1.5 µs at n = 17).
+fn lower(m: &Mat<f64>, s: f64) -> Vec<f64> {
+    let n = m.nrows();
+    let mut v = vec![0.0; n * n];
+    for j in 0..n {
+        for (i, &x) in m.col(j).iter().enumerate().skip(j) {
+            v[i + j * n] = s * x;
+            v[j + i * n] = s * x;
+        }
+    }
+    v
 }
 
 /// Order from which the independent parts of the condition estimate (the correction and
@@ -1081,7 +1056,10 @@ fn correction_and_gramian(
 /// faer's eigenvalue routine ([`closed_loop`]).
 const PARALLEL_ORDER: usize = 100;
 
-/// ‖P‖_F for P = −Ω⁻¹(I), the bound of ‖Ω⁻¹‖ on symmetric matrices used by the certificate:
+/// ‖P‖_F and tr P for P = −Ω⁻¹(I) (computed on the closed loop's Schur basis, Ω̃(Y) = TᵀY + YT,
+/// DARE TᵀYT − Y, where UᵀIU = I: one symmetric Bartels–Stewart solve with no transformation,
+/// and Ω̃⁻¹(I) = Uᵀ Ω⁻¹(I) U has the same norm and trace). ‖P‖_F is the bound of ‖Ω⁻¹‖ on
+/// symmetric matrices used by the certificate:
 ///
 ///   ‖Ω⁻¹(C)‖_F ≤ ‖C‖₂·‖P‖_F ≤ ‖C‖_F·‖P‖_F   for every symmetric C,
 ///
@@ -1104,13 +1082,15 @@ const PARALLEL_ORDER: usize = 100;
 /// eight solves. This bound takes one solve, is
 /// never below the norm it bounds, and is at most √n above it. Measured on the CAREX/DAREX
 /// collection and the random n = 17 benchmark, Hager's estimate was 0.26–6.6 times ‖P‖₂.
-fn inverse_norm_bound(op: &LyapunovOperator, n: usize) -> Result<f64, ControlError> {
+fn inverse_norm_bound(op: &LyapunovOperator, n: usize) -> Result<(f64, f64), ControlError> {
     let mut id = vec![0.0; n * n];
     for i in 0..n {
         id[i + i * n] = 1.0;
     }
+    // (the solve gives Ω⁻¹(I) = −P)
     let p = op.solve_symmetric_in_schur_basis_buf(&id, false)?;
-    Ok(fro(MatRef::from_column_major_slice(&p, n, n)))
+    let trace = -(0..n).map(|i| p[i + i * n]).sum::<f64>();
+    Ok((fro(MatRef::from_column_major_slice(&p, n, n)), trace))
 }
 
 /// Closed-loop eigenvalues, read off the real Schur form of A − BK, and the Lyapunov
@@ -1466,7 +1446,9 @@ struct Estimates {
 /// with `estimate`, κ = ‖P‖_F·denom/‖X‖_F and ferr = (‖Ω⁻¹(Res)‖_F + ‖P‖_F·γ)/‖X‖_F for the bound
 /// ‖P‖_F ≥ ‖Ω⁻¹‖ ([`inverse_norm_bound`]) and the
 /// rounding bound γ = (n + 4)·ε·denom on the computed residual; always, the separation ratio
-/// ([`separation_ratio`]) of the Newton correction Ω⁻¹(Res) against the gain Gramian's inverse.
+/// ([`separation_ratio`]) of the Newton correction Ω⁻¹(Res) against the gain Gramian's inverse,
+/// or an upper bound of it below 1e-3 ([`separation_bound`] with the estimate: measured at
+/// n = 17, the Gramian's solve saved 119.7 → 115.2 µs).
 /// `gf` is the factor F of G = FFᵀ = BR⁻¹Bᵀ (CARE) or Ĝ = B(R + BᵀXB)⁻¹Bᵀ (DARE).
 ///
 /// Refuses the solution when the separation ratio exceeds [`SEPARATION_LIMIT`]
@@ -1533,14 +1515,34 @@ fn estimates(
         });
     };
     let n = res.nrows();
-    let (isep, corr, z) = if estimate {
-        estimate_inverse_sep(op, n, res.as_ref(), gf)?
+    let (isep, trace_p, corr) = if estimate {
+        // the correction's solve and the bound's are independent: on two threads when the
+        // order makes a thread worth it (the results do not depend on the thread used)
+        let (corr, bound) = if n >= PARALLEL_ORDER {
+            rayon::join(
+                || correction(op, res.as_ref()),
+                || inverse_norm_bound(op, n),
+            )
+        } else {
+            (correction(op, res.as_ref()), inverse_norm_bound(op, n))
+        };
+        let (isep, trace_p) = bound?;
+        (isep, trace_p, corr?)
     } else {
-        let (corr, z) = correction_and_gramian(op, res.as_ref(), gf)?;
-        (f64::NAN, corr, z)
+        (f64::NAN, f64::NAN, correction(op, res.as_ref())?)
     };
     let corr_norm = fro(corr.as_ref());
-    let separation = separation_ratio(z.as_ref(), corr.as_ref(), corr_norm)?;
+    // with the estimate's P, a bound of ρ(Z·E) without the Gramian's solve
+    // ([`separation_bound`]); the Gramian only where that bound is not small
+    let bound = separation_bound(trace_p, gf, corr_norm);
+    // (a computed tr P ≤ 0, rounding on an operator that is singular to working precision,
+    // fails the test: then ρ itself)
+    let separation = if bound > 0.0 && bound <= EXACT_SEPARATION_FROM {
+        bound
+    } else {
+        let z = gramian(op, gf)?;
+        separation_ratio(z.as_ref(), corr.as_ref(), corr_norm)?
+    };
     let (cond, ferr) = if estimate {
         let xn = xnorm.max(f64::MIN_POSITIVE);
         let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
@@ -1576,16 +1578,31 @@ fn estimates(
 /// boundary) 0.23–0.25.
 pub const SEPARATION_LIMIT: f64 = 0.2;
 
-/// Bound ‖Z‖_F‖E‖_F above which ρ(Z·E) itself is computed (two symmetric eigenvalue problems
-/// of order n); below it the bound is reported. The bound can exceed ρ by orders of magnitude
-/// (review: 0.19 against ρ ≈ 1e-7 on a random n = 20 problem), so a reported value ≥ 1e-3 is
-/// always ρ itself.
+/// tr G · tr P · ‖E‖_F, an upper bound of ρ(Z·E) from P = −Ω⁻¹(I) ([`inverse_norm_bound`]'s
+/// `trace_p`), G = FFᵀ (`gf` = F, tr G = ‖F‖²_F) and ‖E‖_F (`corr_norm`), without the Gramian
+/// Z; NaN when P was not computed. Derivation: Z = −Ω*⁻¹(G) for the adjoint operator Ω*(Y) =
+/// A_cl Y + Y A_clᵀ (DARE: A_cl Y A_clᵀ − Y), a positive map like Ω⁻¹ (see
+/// [`inverse_norm_bound`]), so 0 ⪯ G ⪯ ‖G‖₂I gives 0 ⪯ Z ⪯ ‖G‖₂P* for P* = −Ω*⁻¹(I) ⪰ 0, and
+/// ‖Z‖_F ≤ ‖G‖₂‖P*‖_F ≤ tr G · tr P* (‖G‖₂ ≤ tr G and ‖P*‖_F ≤ tr P* for positive
+/// semidefinite matrices). And tr P* = tr P: P* = ∫₀^∞ e^{A_cl t} e^{A_clᵀ t} dt and P =
+/// ∫₀^∞ e^{A_clᵀ t} e^{A_cl t} dt both have the trace ∫₀^∞ ‖e^{A_cl t}‖²_F dt (DARE: Σₖ ‖A_clᵏ‖²_F).
+/// Then ρ(Z·E) ≤ ‖Z‖_F‖E‖_F ≤ tr G · tr P · ‖E‖_F.
+fn separation_bound(trace_p: f64, gf: MatRef<'_, f64>, corr_norm: f64) -> f64 {
+    let f2 = fro(gf);
+    f2 * f2 * trace_p * corr_norm
+}
+
+/// Bound of ρ(Z·E) above which ρ itself is computed (two symmetric eigenvalue problems of
+/// order n): first [`separation_bound`] (with the estimate; no Gramian solve below it), then
+/// ‖Z‖_F‖E‖_F; below it the bound is reported. The bounds can exceed ρ by orders of magnitude
+/// (review: ‖Z‖_F‖E‖_F = 0.19 against ρ ≈ 1e-7 on a random n = 20 problem), so a reported
+/// value ≥ 1e-3 is always ρ itself.
 const EXACT_SEPARATION_FROM: f64 = 1e-3;
 
 /// ρ(Z·E), or its upper bound ‖Z‖_F‖E‖_F when that is at most [`EXACT_SEPARATION_FROM`], for the
 /// Newton correction E (`corr`) and the Gramian Z (`z`) of A_cl Z + Z A_clᵀ + G = 0 (CARE) or
 /// A_cl Z A_clᵀ − Z + Ĝ = 0 (DARE), both in the Schur basis of the closed loop A_cl = UTUᵀ
-/// ([`correction_and_gramian`]; ρ is the same in either basis); `corr_norm` is ‖E‖_F.
+/// ([`correction`], [`gramian`]; ρ is the same in either basis); `corr_norm` is ‖E‖_F.
 ///
 /// Z is the inverse of the gap between the stabilising solution X₊ and the anti-stabilising
 /// X₋: X₋ = X₊ − Z⁻¹. (CARE: X₊ − X₋ =: Δ solves A_clᵀΔ + ΔA_cl + ΔGΔ = 0, the difference of the
@@ -1968,6 +1985,74 @@ pub fn dare_relative_residual(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`separation_bound`]'s two steps on the closed loops of seeded random CARE and DARE
+    /// solutions (n = 1 … 20, the gain factor F scaled by 10⁻³ … 10³): ‖Z‖_F ≤ tr G · tr P for
+    /// the Gramian Z of the certificate's own solve, and tr P* = tr P for the adjoint's
+    /// P* = −Ω*⁻¹(I), to the rounding of two backward-stable solves: c·n·ε·κ with κ =
+    /// 2‖T‖_F‖P‖_F (Ω's condition number, ‖Ω‖ ≤ 2‖T‖_F in the continuous case, (‖T‖_F² + 1) in
+    /// the discrete one) and c = 100. The first fails for a bound linear in ‖F‖ (checked: tr G
+    /// replaced by ‖F‖_F), the second for P's trace taken with its sign (checked).
+    #[test]
+    fn separation_bound_holds_on_random_closed_loops() {
+        let mut worst: f64 = 0.0;
+        for discrete in [false, true] {
+            for (n, m, seed) in [
+                (1, 1, 3),
+                (2, 1, 5),
+                (5, 2, 7),
+                (9, 3, 11),
+                (17, 2, 2024),
+                (20, 4, 13),
+            ] {
+                let pb = if discrete {
+                    super::super::benchmarks::random_dare(n, m, seed)
+                } else {
+                    super::super::benchmarks::random_care(n, m, seed)
+                };
+                let s = RiccatiSettings::default();
+                let (a, b, q, r) = (pb.a.as_ref(), pb.b.as_ref(), pb.q.as_ref(), pb.r.as_ref());
+                let sol = if discrete {
+                    solve_dare(a, b, q, r, None, &s)
+                } else {
+                    solve_care(a, b, q, r, None, &s)
+                }
+                .expect("a random stabilisable problem is solved");
+                let acl = a - b * &sol.k;
+                let op = LyapunovOperator::new(acl.as_ref(), discrete).expect("Schur form");
+                let (pnorm, trace_p) = inverse_norm_bound(&op, n).expect("stable closed loop");
+                let mut id = vec![0.0; n * n];
+                for i in 0..n {
+                    id[i + i * n] = 1.0;
+                }
+                let pstar = op
+                    .solve_symmetric_in_schur_basis_buf(&id, true)
+                    .expect("adjoint solve");
+                let trace_star = -(0..n).map(|i| pstar[i + i * n]).sum::<f64>();
+                let tnorm = fro(op.schur().t.as_ref());
+                let kappa = if discrete {
+                    (tnorm * tnorm + 1.0) * pnorm
+                } else {
+                    2.0 * tnorm * pnorm
+                };
+                let tol = 100.0 * n as f64 * f64::EPSILON * kappa;
+                let rel = (trace_star - trace_p).abs() / trace_p;
+                assert!(
+                    trace_p > 0.0 && rel <= tol,
+                    "tr P* {trace_star} against tr P {trace_p}: {rel:e} > {tol:e}"
+                );
+                for scale in [1e-3, 1.0, 1e3] {
+                    let f = Mat::from_fn(n, m, |i, j| scale * pb.b[(i, j)]);
+                    let z = gramian(&op, f.as_ref()).expect("Gramian");
+                    let ratio = fro(z.as_ref()) / separation_bound(trace_p, f.as_ref(), 1.0);
+                    assert!(ratio <= 1.0, "‖Z‖_F above tr G·tr P by {ratio} (n = {n})");
+                    worst = worst.max(ratio);
+                }
+            }
+        }
+        // (the bound is attained at n = 1, where both sides are g/(2|a|), DARE g/(1 − a²))
+        assert!(worst > 0.5, "bound loose everywhere: {worst:e}");
+    }
 
     /// The balanced problem, scaled from the validated one, is bit for bit the problem that
     /// validating the scaled input gives ([`balanced`]'s claim), and it is refused exactly
