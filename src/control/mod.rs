@@ -82,9 +82,9 @@
 //!    the gap, so ρ ≈ t in Newton's quadratic regime and ρ → 1/4 on a critical problem (Δ = 0),
 //!    where the computed X's own gap closes with its error; 1/5 is t ≈ 0.62 (`riccati`,
 //!    `SEPARATION_LIMIT`). It is computed on the closed loop's Schur form (two more triangular
-//!    solves), whenever that form is (always below order 100, and with the estimate); with the
-//!    estimate, the Gramian's solve is skipped where ‖Z‖_F‖E‖_F ≤ tr G·tr P·‖E‖_F ≤ 1e-3 (P the
-//!    estimate's −Ω⁻¹(I); `riccati`, `separation_bound`), and that bound is reported.
+//!    solves), whenever that form is (always below order 100, and with the estimate); the
+//!    Gramian's solve is skipped where ‖Z‖_F‖E‖_F ≤ tr G·tr P·‖E‖_F ≤ 1e-3 (P = −Ω⁻¹(I), the
+//!    certificate's bound of 1/sep; `riccati`, `separation_bound`), and that bound is reported.
 //!    `tests/control_critical.rs` checks critical problems (undamped modes unobservable through
 //!    Q, CARE and DARE, in oblique bases; CAREX 11 in 3 200 rotated and rescaled bases; critical
 //!    DAREs with indefinite Q) and solvable neighbours. Before the separation test CAREX 11 was

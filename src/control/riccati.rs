@@ -29,11 +29,12 @@ pub struct RiccatiSettings {
     /// Check that Q − N R⁻¹ Nᵀ ⪰ 0 (default true). Some published benchmarks (CAREX 11, DAREX 4
     /// without its cross term) have indefinite Q yet a stabilising solution; they turn this off.
     pub require_psd_q: bool,
-    /// Estimate the condition number and forward error (default true). Costs one triangular
-    /// Lyapunov/Stein solve in the basis of the closed loop's real Schur form, beside the
-    /// form itself and the two solves of the separation test, which run either way below
-    /// order 100; with the estimate, the separation test's second solve (the Gramian's) is
-    /// needed only where the estimate's bound of the ratio is above 1e-3.
+    /// Estimate the condition number and forward error (default true). They take the
+    /// closed loop's real Schur form and two triangular Lyapunov/Stein solves in its basis
+    /// (P = −Ω⁻¹(I) and the Newton correction), which the separation test takes either way
+    /// below order 100 (with a third, the Gramian's, where its bound from P is above 1e-3):
+    /// the setting saves time only from order 100, where without it the Schur form, the
+    /// solves and the separation test are skipped.
     pub estimate_condition: bool,
     /// Solve in the balanced state x̃ = T⁻¹x (default true; T diagonal, powers of two, from the
     /// Hamiltonian: `balance::hamiltonian_scaling`). X and K are returned in the
@@ -82,8 +83,8 @@ pub struct Certificate {
     /// and the anti-stabilising solution (dimensionless, invariant under a change of state
     /// coordinates; [`SEPARATION_LIMIT`] is the largest accepted). Small when X is resolved
     /// (≤ 1.3e-4 on every solved CAREX case); below 1e-3 a cheaper upper bound may be reported
-    /// instead: tr G·tr P·‖E‖_F with the condition estimate (P = −Ω⁻¹(I), no Gramian solved),
-    /// else ‖Z‖_F‖E‖_F. NaN when not computed (orders ≥ 100 without the condition estimate).
+    /// instead: tr G·tr P·‖E‖_F (P = −Ω⁻¹(I), no Gramian solved), or ‖Z‖_F‖E‖_F. NaN when not
+    /// computed (orders ≥ 100 without the condition estimate).
     pub separation: f64,
     /// Newton refinement steps accepted.
     pub refinement_steps: usize,
@@ -1452,8 +1453,8 @@ struct Estimates {
 /// ‖P‖_F ≥ ‖Ω⁻¹‖ ([`inverse_norm_bound`]) and the
 /// rounding bound γ = (n + 4)·ε·denom on the computed residual; always, the separation ratio
 /// ([`separation_ratio`]) of the Newton correction Ω⁻¹(Res) against the gain Gramian's inverse,
-/// or an upper bound of it below 1e-3 ([`separation_bound`] with the estimate: measured at
-/// n = 17, the Gramian's solve saved 119.7 → 115.2 µs).
+/// or an upper bound of it below 1e-3 ([`separation_bound`], from P: measured at n = 17, the
+/// Gramian's solve saved 119.7 → 115.2 µs with the estimate).
 /// `gf` is the factor F of G = FFᵀ = BR⁻¹Bᵀ (CARE) or Ĝ = B(R + BᵀXB)⁻¹Bᵀ (DARE).
 ///
 /// Refuses the solution when the separation ratio exceeds [`SEPARATION_LIMIT`]
@@ -1520,40 +1521,38 @@ fn estimates(
         });
     };
     let n = res.nrows();
-    let (isep, trace_p, corr) = if estimate {
-        // the correction's solve and the bound's are independent: on two threads when the
-        // order makes a thread worth it (the results do not depend on the thread used)
-        let (corr, bound) = if n >= PARALLEL_ORDER {
-            rayon::join(
-                || correction(op, res.as_ref()),
-                || inverse_norm_bound(op, n),
-            )
-        } else {
-            (correction(op, res.as_ref()), inverse_norm_bound(op, n))
-        };
-        let (isep, trace_p) = bound?;
-        (isep, trace_p, corr?)
+    // the correction's solve and the bound's are independent: on two threads when the order
+    // makes a thread worth it (the results do not depend on the thread used). P is computed
+    // with or without the estimate: the separation test's bound takes it instead of the
+    // Gramian's solve ([`separation_bound`])
+    let (corr, bound) = if n >= PARALLEL_ORDER {
+        rayon::join(
+            || correction(op, res.as_ref()),
+            || inverse_norm_bound(op, n),
+        )
     } else {
-        (f64::NAN, f64::NAN, correction(op, res.as_ref())?)
+        (correction(op, res.as_ref()), inverse_norm_bound(op, n))
     };
+    let (isep, trace_p) = bound?;
+    let corr = corr?;
     let corr_norm = fro(corr.as_ref());
-    // with the estimate's P, a bound of ρ(Z·E) without the Gramian's solve
-    // ([`separation_bound`]); the Gramian only where that bound is not small
+    // with P, a bound of ρ(Z·E) without the Gramian's solve ([`separation_bound`]); the
+    // Gramian only where that bound is not small
     let bound = separation_bound(trace_p, gf, corr_norm);
     // (a computed tr P ≤ 0, rounding on an operator that is singular to working precision,
     // fails the test: then ρ itself)
-    let separation = if bound > 0.0 && bound <= EXACT_SEPARATION_FROM {
+    let separation = if trace_p > 0.0 && bound <= EXACT_SEPARATION_FROM {
         bound
     } else {
         let z = gramian(op, gf)?;
         separation_ratio(z.as_ref(), corr.as_ref(), corr_norm)?
     };
-    let (cond, ferr) = if estimate {
+    let (cond, ferr, isep) = if estimate {
         let xn = xnorm.max(f64::MIN_POSITIVE);
         let gamma = (n as f64 + 4.0) * f64::EPSILON * denom;
-        (isep * denom / xn, (corr_norm + isep * gamma) / xn)
+        (isep * denom / xn, (corr_norm + isep * gamma) / xn, isep)
     } else {
-        (f64::NAN, f64::NAN)
+        (f64::NAN, f64::NAN, f64::NAN)
     };
     Ok(Estimates {
         cond,
@@ -1598,7 +1597,7 @@ fn separation_bound(trace_p: f64, gf: MatRef<'_, f64>, corr_norm: f64) -> f64 {
 }
 
 /// Bound of ρ(Z·E) above which ρ itself is computed (two symmetric eigenvalue problems of
-/// order n): first [`separation_bound`] (with the estimate; no Gramian solve below it), then
+/// order n): first [`separation_bound`] (no Gramian solve below it), then
 /// ‖Z‖_F‖E‖_F; below it the bound is reported. The bounds can exceed ρ by orders of magnitude
 /// (review: ‖Z‖_F‖E‖_F = 0.19 against ρ ≈ 1e-7 on a random n = 20 problem), so a reported
 /// value ≥ 1e-3 is always ρ itself.
