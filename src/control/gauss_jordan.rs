@@ -221,7 +221,8 @@ fn kernel<K: Lanes>(
 
 /// X ← (X + Xᵀ)/2 for the n×n column-major `x`, entry by entry 0.5·(X[r, s] + X[s, r]) (the
 /// diagonal as 0.5·(x + x)): 4×4 blocks against their transposes in vector registers, the
-/// last n mod 4 rows and columns entry by entry (the same operations in both). It replaced one
+/// last n mod 4 rows and columns entry by entry (the same operations in both; the same bits
+/// as the entry-wise pass, NaN payloads aside, which the caller discards). It replaced one
 /// entry-wise pass over the triangle that read the table through both permutations, with
 /// two scattered stores per pair: order-34 inverse 6.05 → 5.93 µs on a Zen 3 EPYC.
 #[inline(always)]

@@ -81,8 +81,9 @@
 //!    that gap, ρ(Z·E) > 1/5. On the scalar CARE ρ = t(t + 1)/(2t + 1)² with t the error over
 //!    the gap, so ρ ≈ t in Newton's quadratic regime and ρ → 1/4 on a critical problem (Δ = 0),
 //!    where the computed X's own gap closes with its error; 1/5 is t ≈ 0.62 (`riccati`,
-//!    `SEPARATION_LIMIT`). It is computed on the closed loop's Schur form (two more triangular
-//!    solves), whenever that form is (always below order 100, and with the estimate); the
+//!    `SEPARATION_LIMIT`). It is computed on the closed loop's Schur form (the triangular
+//!    solves of the correction and of P = −Ω⁻¹(I), and the Gramian's where the bound below is
+//!    not small), whenever that form is (always below order 100, and with the estimate); the
 //!    Gramian's solve is skipped where ‖Z‖_F‖E‖_F ≤ tr G·tr P·‖E‖_F ≤ 1e-3 (P = −Ω⁻¹(I), the
 //!    certificate's bound of 1/sep; `riccati`, `separation_bound`), and that bound is reported.
 //!    `tests/control_critical.rs` checks critical problems (undamped modes unobservable through

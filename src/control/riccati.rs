@@ -1055,8 +1055,8 @@ fn lower(m: &Mat<f64>, s: f64) -> Vec<f64> {
     v
 }
 
-/// Order from which the independent parts of the condition estimate (the correction and
-/// Gramian solves, and the norm bound's solve) run on two threads (below it the fork/join
+/// Order from which the independent parts of the certificate (the correction's solve and the
+/// norm bound's; the Gramian's, where needed, runs after them) run on two threads (below it the fork/join
 /// overhead is comparable with the work: measured at n = 17, the pool's hand-off alone cost
 /// about 100 µs), and from which the closed-loop eigenvalues without the estimate come from
 /// faer's eigenvalue routine ([`closed_loop`]).
@@ -1574,7 +1574,7 @@ fn estimates(
 /// shrink it at least 3.6-fold; for errors towards x₋ (−1/2 < t < 0) ρ is unbounded and the
 /// limit is reached at |t| ≈ 0.13. On the scalar DARE ρ = t + O(t²) as well, the limit is
 /// reached at |t| ≈ 0.25–0.28, and ρ → 1/4 on a critical problem (checked numerically, a = 1.3,
-/// b = 0.7, r = 1, and by an independent review), while on a solvable one ρ → 1 as t → ∞. Measured: every solved CAREX case below 1.3e-4 and DAREX case below 6.6e-5,
+/// b = 0.7, r = 1, and by an independent review), while on a solvable one ρ → 1 as t → ∞. Measured (ρ itself, not the bound that `Certificate::separation` may report): every solved CAREX case below 1.3e-4 and DAREX case below 6.6e-5,
 /// 200 seeded random CARE and DARE problems below 1e-3; solvable problems 1e-6 from critical,
 /// refined to their certificate's accuracy, up to 0.12; CAREX 11 (critical) in rotated or
 /// rescaled bases, whenever the sign iteration does not fail, 0.2500; nearly-critical problems
@@ -1584,13 +1584,17 @@ pub const SEPARATION_LIMIT: f64 = 0.2;
 
 /// tr G · tr P · ‖E‖_F, an upper bound of ρ(Z·E) from P = −Ω⁻¹(I) ([`inverse_norm_bound`]'s
 /// `trace_p`), G = FFᵀ (`gf` = F, tr G = ‖F‖²_F) and ‖E‖_F (`corr_norm`), without the Gramian
-/// Z; NaN when P was not computed. Derivation: Z = −Ω*⁻¹(G) for the adjoint operator Ω*(Y) =
+/// Z. Derivation: Z = −Ω*⁻¹(G) for the adjoint operator Ω*(Y) =
 /// A_cl Y + Y A_clᵀ (DARE: A_cl Y A_clᵀ − Y), a positive map like Ω⁻¹ (see
 /// [`inverse_norm_bound`]), so 0 ⪯ G ⪯ ‖G‖₂I gives 0 ⪯ Z ⪯ ‖G‖₂P* for P* = −Ω*⁻¹(I) ⪰ 0, and
 /// ‖Z‖_F ≤ ‖G‖₂‖P*‖_F ≤ tr G · tr P* (‖G‖₂ ≤ tr G and ‖P*‖_F ≤ tr P* for positive
 /// semidefinite matrices). And tr P* = tr P: P* = ∫₀^∞ e^{A_cl t} e^{A_clᵀ t} dt and P =
 /// ∫₀^∞ e^{A_clᵀ t} e^{A_cl t} dt both have the trace ∫₀^∞ ‖e^{A_cl t}‖²_F dt (DARE: Σₖ ‖A_clᵏ‖²_F).
-/// Then ρ(Z·E) ≤ ‖Z‖_F‖E‖_F ≤ tr G · tr P · ‖E‖_F.
+/// Then ρ(Z·E) ≤ ‖Z‖_F‖E‖_F ≤ tr G · tr P · ‖E‖_F, up to the rounding of the computed
+/// quantities: at n = 1, where the bound is attained, it can fall an ulp below the computed
+/// ρ (an independent review: 12 of 13 975 certificates, 1.2e-16 relative; the old bound
+/// ‖Z‖_F‖E‖_F did the same). It can exceed ρ by orders of magnitude (measured up to 9e8×:
+/// CAREX 6 reports 7.0e-11 for ρ = 2.2e-14); below the limit that does not matter.
 fn separation_bound(trace_p: f64, gf: MatRef<'_, f64>, corr_norm: f64) -> f64 {
     let f2 = fro(gf);
     f2 * f2 * trace_p * corr_norm
@@ -2048,8 +2052,13 @@ mod tests {
                 for scale in [1e-3, 1.0, 1e3] {
                     let f = Mat::from_fn(n, m, |i, j| scale * pb.b[(i, j)]);
                     let z = gramian(&op, f.as_ref()).expect("Gramian");
+                    // (1 + 8ε: at n = 1 the bound is attained, and each side carries a few
+                    // roundings; an independent review found 1 + 2.2e-16 with another seed)
                     let ratio = fro(z.as_ref()) / separation_bound(trace_p, f.as_ref(), 1.0);
-                    assert!(ratio <= 1.0, "‖Z‖_F above tr G·tr P by {ratio} (n = {n})");
+                    assert!(
+                        ratio <= 1.0 + 8.0 * f64::EPSILON,
+                        "‖Z‖_F above tr G·tr P by {ratio} (n = {n})"
+                    );
                     worst = worst.max(ratio);
                 }
             }
