@@ -107,12 +107,25 @@ fn sum_except(s: &[f64], skip: usize) -> f64 {
 /// (halves to even, as NumPy's `round`).
 /// `None` when T = I or when T does not at least halve ‖H‖_F: the balancing is for the
 /// backward-error level ε‖H‖ of the sign iteration and of the closed loop's Schur form, and a
-/// smaller gain is below one bit of it. (The test itself costs an n = 17 solve about 4 µs.) The same
+/// smaller gain is below one bit of it. (The test itself costs an n = 17 solve about 4 µs; where
+/// a lower bound that no diagonal scaling can beat already decides it, see below, Osborne's
+/// iteration is skipped: the random n = 17 benchmark's solve 115.8 → 111.8 µs.) The same
 /// scaling serves the DARE (its pencil has the blocks Ã, G, Q̃ with the same structure).
 pub(crate) fn hamiltonian_scaling(
     at: MatRef<'_, f64>,
     g: MatRef<'_, f64>,
     qt: MatRef<'_, f64>,
+) -> Option<Vec<f64>> {
+    hamiltonian_scaling_with(at, g, qt, true)
+}
+
+/// [`hamiltonian_scaling`], with or without its shortcut (`invariant_bound`; the tests compare
+/// the two).
+fn hamiltonian_scaling_with(
+    at: MatRef<'_, f64>,
+    g: MatRef<'_, f64>,
+    qt: MatRef<'_, f64>,
+    invariant_bound: bool,
 ) -> Option<Vec<f64>> {
     let n = at.nrows();
     let nn = 2 * n;
@@ -138,6 +151,14 @@ pub(crate) fn hamiltonian_scaling(
     let mut s0 = SumOfSquares::default();
     s0.add(h.len(), |i| h[i]);
     let norm0 = s0.total().sqrt();
+    // No diagonal D can bring ‖D⁻¹HD‖_F below √L, L = Σᵢ hᵢᵢ² + 2Σ_{i<j} |hᵢⱼhⱼᵢ|: the diagonal
+    // is invariant, and each pair's (|hᵢⱼ|dⱼ/dᵢ)² + (|hⱼᵢ|dᵢ/dⱼ)² ≥ 2|hᵢⱼhⱼᵢ|, a product that D
+    // does not change. Where √L is above half of ‖H‖_F (with a margin far beyond the rounding
+    // of both sums), the test at the end cannot pass whatever Osborne's iteration finds, and
+    // it is not run (an overflowing L is not trusted)
+    if invariant_bound && invariant_lower_bound(&h, nn) > 0.25 * (1.0 + 1e-6) * norm0 * norm0 {
+        return None;
+    }
     let d = osborne(&mut h, nn);
     let t: Vec<f64> = (0..n)
         .map(|i| {
@@ -220,4 +241,88 @@ pub(crate) fn system_matrix(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> 
             0.0
         }
     })
+}
+
+/// Σᵢ hᵢᵢ² + 2Σ_{i<j} hᵢⱼhⱼᵢ for the entrywise non-negative n×n `h` (column-major), on four
+/// partial sums; ∞ or NaN (never above a finite bound, in the caller's test) where it overflows.
+fn invariant_lower_bound(h: &[f64], n: usize) -> f64 {
+    let mut acc = [0.0f64; 4];
+    for j in 0..n {
+        let d = h[j + j * n];
+        acc[j % 4] += d * d;
+        let col = &h[j * n..(j + 1) * n];
+        for (q, i) in (j + 1..n).enumerate() {
+            acc[q % 4] += 2.0 * (col[i] * h[j + i * n]);
+        }
+    }
+    let s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    if s.is_finite() {
+        s
+    } else {
+        f64::NAN
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::Mat;
+
+    /// The shortcut changes no result: on seeded random Hamiltonians with states graded by
+    /// 2^±k (k = 0 … 20) and G, Q̃ of unequal scales, the scaling with and without it is the
+    /// same, and both branches occur (the bound decides some problems, Osborne's iteration
+    /// the others, and some of those are balanced).
+    #[test]
+    fn invariant_bound_changes_no_result() {
+        let mut seed = 11u64;
+        let (mut short, mut balanced, mut total) = (0, 0, 0);
+        for n in [1usize, 2, 5, 9, 17] {
+            for k in [0i32, 0, 1, 2, 6, 12, 20] {
+                for (sg, sq) in [(1.0, 1.0), (1e-4, 1e4), (1e3, 1e-3)] {
+                    let d: Vec<f64> = (0..n)
+                        .map(|_| 2f64.powi((k as f64 * crate::control::test_lcg(&mut seed)) as i32))
+                        .collect();
+                    let mut r = || crate::control::test_lcg(&mut seed);
+                    let a0 = Mat::from_fn(n, n, |_, _| r());
+                    let f = Mat::from_fn(n, 2, |_, _| r());
+                    let c = Mat::from_fn(n, n, |_, _| r());
+                    // graded: Ã = D⁻¹A₀D, G = D⁻¹FFᵀD⁻¹, Q̃ = D CᵀC D
+                    let at = Mat::from_fn(n, n, |i, j| a0[(i, j)] * d[j] / d[i]);
+                    let g = Mat::from_fn(n, n, |i, j| {
+                        sg * (0..2).map(|q| f[(i, q)] * f[(j, q)]).sum::<f64>() / (d[i] * d[j])
+                    });
+                    let qt = Mat::from_fn(n, n, |i, j| {
+                        sq * (0..n).map(|q| c[(q, i)] * c[(q, j)]).sum::<f64>() * d[i] * d[j]
+                    });
+                    let (at, g, qt) = (at.as_ref(), g.as_ref(), qt.as_ref());
+                    let with = hamiltonian_scaling_with(at, g, qt, true);
+                    let without = hamiltonian_scaling_with(at, g, qt, false);
+                    assert_eq!(with, without, "n = {n}, k = {k}, scales {sg:e} / {sq:e}");
+                    total += 1;
+                    if without.is_some() {
+                        balanced += 1;
+                    }
+                    let mut h = vec![0.0; 4 * n * n];
+                    let nn = 2 * n;
+                    for j in 0..n {
+                        for i in 0..n {
+                            h[i + j * nn] = at[(i, j)].abs();
+                            h[n + i + j * nn] = qt[(i, j)].abs();
+                            h[i + (n + j) * nn] = g[(i, j)].abs();
+                            h[n + i + (n + j) * nn] = at[(j, i)].abs();
+                        }
+                    }
+                    let norm0 = h.iter().map(|x| x * x).sum::<f64>();
+                    if invariant_lower_bound(&h, nn) > 0.25 * (1.0 + 1e-6) * norm0 {
+                        short += 1;
+                    }
+                }
+            }
+        }
+        eprintln!("{total} problems: {short} decided by the bound, {balanced} balanced");
+        assert!(
+            short >= 10 && balanced >= 10 && short + balanced < total,
+            "branches: {short} short, {balanced} balanced of {total}"
+        );
+    }
 }
