@@ -832,7 +832,7 @@ fn care_residual(p: &Reduced, x: MatRef<'_, f64>) -> CareResidual {
     let xgx = mm(xf.as_ref(), xf.transpose());
     // sym((XÃ)ᵀ + XÃ − XGX + Q̃) in one pass: M = ((XÃ)ᵀ + XÃ − XGX) + Q̃ entry by entry, then
     // (M + Mᵀ)/2, the same operations as the matrix expression (its temporaries cost about
-    // 1.5 µs at n = 17, measured)
+    // 1 µs of an n = 17 solve, measured)
     let n = x.nrows();
     let m = |i: usize, j: usize| ((xa[(j, i)] + xa[(i, j)]) - xgx[(i, j)]) + p.qt[(i, j)];
     let res = Mat::from_fn(n, n, |i, j| 0.5 * (m(i, j) + m(j, i)));
@@ -1056,10 +1056,10 @@ fn lower(m: &Mat<f64>, s: f64) -> Vec<f64> {
 }
 
 /// Order from which the independent parts of the certificate (the correction's solve and the
-/// norm bound's; the Gramian's, where needed, runs after them) run on two threads (below it the fork/join
-/// overhead is comparable with the work: measured at n = 17, the pool's hand-off alone cost
-/// about 100 µs), and from which the closed-loop eigenvalues without the estimate come from
-/// faer's eigenvalue routine ([`closed_loop`]).
+/// norm bound's; the Gramian's, where needed, runs after them) run on two threads (below it
+/// the fork/join overhead is comparable with the work: measured at n = 17, the pool's
+/// hand-off alone cost about 100 µs), and from which the closed-loop eigenvalues without the
+/// estimate come from faer's eigenvalue routine ([`closed_loop`]).
 const PARALLEL_ORDER: usize = 100;
 
 /// ‖P‖_F and tr P for P = −Ω⁻¹(I) (computed on the closed loop's Schur basis, Ω̃(Y) = TᵀY + YT,
@@ -1574,7 +1574,9 @@ fn estimates(
 /// shrink it at least 3.6-fold; for errors towards x₋ (−1/2 < t < 0) ρ is unbounded and the
 /// limit is reached at |t| ≈ 0.13. On the scalar DARE ρ = t + O(t²) as well, the limit is
 /// reached at |t| ≈ 0.25–0.28, and ρ → 1/4 on a critical problem (checked numerically, a = 1.3,
-/// b = 0.7, r = 1, and by an independent review), while on a solvable one ρ → 1 as t → ∞. Measured (ρ itself, not the bound that `Certificate::separation` may report): every solved CAREX case below 1.3e-4 and DAREX case below 6.6e-5,
+/// b = 0.7, r = 1, and by an independent review), while on a solvable one ρ → 1 as t → ∞.
+/// Measured (ρ itself, not the bound that `Certificate::separation` may report): every solved
+/// CAREX case below 1.3e-4 and DAREX case below 6.6e-5,
 /// 200 seeded random CARE and DARE problems below 1e-3; solvable problems 1e-6 from critical,
 /// refined to their certificate's accuracy, up to 0.12; CAREX 11 (critical) in rotated or
 /// rescaled bases, whenever the sign iteration does not fail, 0.2500; nearly-critical problems
