@@ -129,34 +129,16 @@ fn hamiltonian_scaling_with(
 ) -> Option<Vec<f64>> {
     let n = at.nrows();
     let nn = 2 * n;
-    // |H| column-major: [|Ã| |G|; |Q̃| |Ã|ᵀ]
-    let mut h = vec![0.0f64; nn * nn];
-    for j in 0..n {
-        let (top, rest) = h[j * nn..].split_at_mut(n);
-        for (i, x) in top.iter_mut().enumerate() {
-            *x = at[(i, j)].abs();
-        }
-        for (i, x) in rest[..n].iter_mut().enumerate() {
-            *x = qt[(i, j)].abs();
-        }
-        let (top, rest) = h[(j + n) * nn..].split_at_mut(n);
-        for (i, x) in top.iter_mut().enumerate() {
-            *x = g[(i, j)].abs();
-        }
-        for (i, x) in rest[..n].iter_mut().enumerate() {
-            *x = at[(j, i)].abs();
-        }
-    }
+    let mut h = abs_hamiltonian(at, g, qt);
     // (both norms on partial sums, `SumOfSquares`: each was a chain of 4n² dependent additions)
     let mut s0 = SumOfSquares::default();
     s0.add(h.len(), |i| h[i]);
     let norm0 = s0.total().sqrt();
     // No diagonal D can bring ‖D⁻¹HD‖_F below √L, L = Σᵢ hᵢᵢ² + 2Σ_{i<j} |hᵢⱼhⱼᵢ|: the diagonal
     // is invariant, and each pair's (|hᵢⱼ|dⱼ/dᵢ)² + (|hⱼᵢ|dᵢ/dⱼ)² ≥ 2|hᵢⱼhⱼᵢ|, a product that D
-    // does not change. Where √L is above half of ‖H‖_F (with a margin far beyond the rounding
-    // of both sums), the test at the end cannot pass whatever Osborne's iteration finds, and
-    // it is not run (an overflowing L is not trusted)
-    if invariant_bound && invariant_lower_bound(&h, nn) > 0.25 * (1.0 + 1e-6) * norm0 * norm0 {
+    // does not change. Where √L is above half of ‖H‖_F ([`no_scaling_halves`]), the test at
+    // the end cannot pass whatever Osborne's iteration finds, and it is not run
+    if invariant_bound && no_scaling_halves(&h, nn, norm0) {
         return None;
     }
     let d = osborne(&mut h, nn);
@@ -243,9 +225,37 @@ pub(crate) fn system_matrix(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> 
     })
 }
 
-/// Σᵢ hᵢᵢ² + 2Σ_{i<j} hᵢⱼhⱼᵢ for the entrywise non-negative n×n `h` (column-major), on four
-/// partial sums; ∞ or NaN (never above a finite bound, in the caller's test) where it overflows.
-fn invariant_lower_bound(h: &[f64], n: usize) -> f64 {
+/// |H| = [|Ã| |G|; |Q̃| |Ã|ᵀ], column-major, of order 2n.
+fn abs_hamiltonian(at: MatRef<'_, f64>, g: MatRef<'_, f64>, qt: MatRef<'_, f64>) -> Vec<f64> {
+    let n = at.nrows();
+    let nn = 2 * n;
+    let mut h = vec![0.0f64; nn * nn];
+    for j in 0..n {
+        let (top, rest) = h[j * nn..].split_at_mut(n);
+        for (i, x) in top.iter_mut().enumerate() {
+            *x = at[(i, j)].abs();
+        }
+        for (i, x) in rest[..n].iter_mut().enumerate() {
+            *x = qt[(i, j)].abs();
+        }
+        let (top, rest) = h[(j + n) * nn..].split_at_mut(n);
+        for (i, x) in top.iter_mut().enumerate() {
+            *x = g[(i, j)].abs();
+        }
+        for (i, x) in rest[..n].iter_mut().enumerate() {
+            *x = at[(j, i)].abs();
+        }
+    }
+    h
+}
+
+/// Whether L = Σᵢ hᵢᵢ² + 2Σ_{i<j} hᵢⱼhⱼᵢ of the entrywise non-negative N×N `h` (column-major)
+/// exceeds ¼‖h‖²_F (`norm0` = ‖h‖_F) by more than the rounding of the computed sums, so that no
+/// diagonal scaling halves ‖h‖_F. Each sum of at most N² non-negative terms, and ‖D⁻¹hD‖²_F in
+/// the halving test, carries a relative rounding error below N²ε (first order), so the margin
+/// is (1 + 4N²ε): L·(1 − N²ε) > ¼‖h‖²_F·(1 + N²ε)·(1 + N²ε) with room to spare. An L that
+/// overflows is not trusted (false). L is summed on four partial sums.
+fn no_scaling_halves(h: &[f64], n: usize, norm0: f64) -> bool {
     let mut acc = [0.0f64; 4];
     for j in 0..n {
         let d = h[j + j * n];
@@ -255,12 +265,9 @@ fn invariant_lower_bound(h: &[f64], n: usize) -> f64 {
             acc[q % 4] += 2.0 * (col[i] * h[j + i * n]);
         }
     }
-    let s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-    if s.is_finite() {
-        s
-    } else {
-        f64::NAN
-    }
+    let l = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    let margin = 1.0 + 4.0 * (n * n) as f64 * f64::EPSILON;
+    l.is_finite() && l > 0.25 * margin * norm0 * norm0
 }
 
 #[cfg(test)]
@@ -302,18 +309,9 @@ mod tests {
                     if without.is_some() {
                         balanced += 1;
                     }
-                    let mut h = vec![0.0; 4 * n * n];
-                    let nn = 2 * n;
-                    for j in 0..n {
-                        for i in 0..n {
-                            h[i + j * nn] = at[(i, j)].abs();
-                            h[n + i + j * nn] = qt[(i, j)].abs();
-                            h[i + (n + j) * nn] = g[(i, j)].abs();
-                            h[n + i + (n + j) * nn] = at[(j, i)].abs();
-                        }
-                    }
-                    let norm0 = h.iter().map(|x| x * x).sum::<f64>();
-                    if invariant_lower_bound(&h, nn) > 0.25 * (1.0 + 1e-6) * norm0 {
+                    let h = abs_hamiltonian(at, g, qt);
+                    let norm0 = h.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    if no_scaling_halves(&h, 2 * n, norm0) {
                         short += 1;
                     }
                 }

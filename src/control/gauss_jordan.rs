@@ -242,10 +242,8 @@ fn symmetrise<K: Lanes>(lanes: K, x: &mut [f64], n: usize) {
             let a = load(x, i, j);
             let bt = lanes.transpose4(load(x, j, i));
             let l: [K::V; 4] = std::array::from_fn(|c| lanes.half_sum(a[c], bt[c]));
-            if ib == jb {
-                store(x, i, j, l);
-            } else {
-                store(x, i, j, l);
+            store(x, i, j, l);
+            if ib != jb {
                 store(x, j, i, lanes.transpose4(l));
             }
         }

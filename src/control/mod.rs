@@ -250,7 +250,10 @@
 
 /// Calls `four` on the items of `it` four at a time and `one` on a last group of fewer, in
 /// order (the small kernels' column loops, which share each load of their common vectors
-/// among four columns: `gauss_jordan`, `householder`).
+/// among four columns: `gauss_jordan`, `householder`). The closures must end up inlined
+/// into the caller's vector context: a body left out of line loses it, and its intrinsics
+/// become calls (measured in the fourteenth session: a Gauss–Jordan variant with one more
+/// call site went 6 → 123 µs per inverse; BENCHMARKS.md).
 #[inline(always)]
 pub(crate) fn in_fours<T>(
     mut it: impl Iterator<Item = T>,

@@ -2054,8 +2054,10 @@ mod tests {
                 for scale in [1e-3, 1.0, 1e3] {
                     let f = Mat::from_fn(n, m, |i, j| scale * pb.b[(i, j)]);
                     let z = gramian(&op, f.as_ref()).expect("Gramian");
-                    // (1 + 8ε: at n = 1 the bound is attained, and each side carries a few
-                    // roundings; an independent review found 1 + 2.2e-16 with another seed)
+                    // (1 + 8ε: at n = 1 the bound is attained, and each side carries at most
+                    // four roundings — f², the solve's division, ‖·‖_F's square and root — so
+                    // the computed ratio lies within (1 + ε)⁸ of 1; an independent review
+                    // found 1 + 2.2e-16 with another seed)
                     let ratio = fro(z.as_ref()) / separation_bound(trace_p, f.as_ref(), 1.0);
                     assert!(
                         ratio <= 1.0 + 8.0 * f64::EPSILON,
