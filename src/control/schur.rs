@@ -135,9 +135,9 @@ fn hessenberg(h: &mut [f64], z: &mut [f64], n: usize) {
     }
 }
 
-/// The first column's direction (H − s₁I)(H − s₂I)e₁ at row m for the shifts
-/// s₁,₂ = (`rt1r` ± i·`rt1i`, `rt2r` ± i·`rt2i`), its three entries scaled twice, as DLAHQR
-/// forms it.
+/// The direction of the bulge started at row m: rows m … m+2 of column m of
+/// (H − s₁I)(H − s₂I) for the shifts s₁ = `rt1r` + i·`rt1i`, s₂ = `rt2r` + i·`rt2i`, formed
+/// and normalised (two scalings) as DLAHQR forms it.
 #[inline(always)]
 fn shift_column(h: &[f64], n: usize, m: usize, [rt1r, rt1i, rt2r, rt2i]: [f64; 4]) -> [f64; 3] {
     let ix = |i: usize, j: usize| i + j * n;
@@ -154,7 +154,7 @@ fn shift_column(h: &[f64], n: usize, m: usize, [rt1r, rt1i, rt2r, rt2i]: [f64; 4
     v.map(|x| x / s)
 }
 
-/// DLAHQR's start of the bulge in the active block l ..= i: the largest m < i − 1 at which the
+/// DLAHQR's start of the bulge in the active block l ..= i: the largest m ≤ i − 2 at which the
 /// bulge introduced by [`shift_column`] would leave H[m, m−1] negligible (or m = l). The test
 /// |h_{m,m−1}|·(|v₂| + |v₃|) ≤ ε·|v₁|·(|h_{m−1,m−1}| + |h_{mm}| + |h_{m+1,m+1}|) is homogeneous
 /// in v, so each candidate's v is scaled by one reciprocal instead of DLAHQR's two
@@ -655,8 +655,6 @@ mod tests {
         }
     }
 
-    /// The AVX2 row updates give the portable kernel's bits (orders with and without a scalar
-    /// tail after the vectors of four).
     /// DLAHQR's search as written there (each candidate's v normalised twice, then tested).
     fn bulge_start_dlahqr(h: &[f64], n: usize, l: usize, i: usize, shifts: [f64; 4]) -> usize {
         let ix = |i: usize, j: usize| i + j * n;
@@ -718,6 +716,8 @@ mod tests {
         );
     }
 
+    /// The AVX2 row updates give the portable kernel's bits (orders with and without a scalar
+    /// tail after the vectors of four).
     #[test]
     fn kernels_agree_bit_for_bit() {
         let mut s = 5u64;
