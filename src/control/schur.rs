@@ -135,53 +135,6 @@ fn hessenberg(h: &mut [f64], z: &mut [f64], n: usize) {
     }
 }
 
-/// The direction of the bulge started at row m: rows m … m+2 of column m of
-/// (H − s₁I)(H − s₂I) for the shifts s₁ = `rt1r` + i·`rt1i`, s₂ = `rt2r` + i·`rt2i`, formed
-/// and normalised (two scalings) as DLAHQR forms it.
-#[inline(always)]
-fn shift_column(h: &[f64], n: usize, m: usize, [rt1r, rt1i, rt2r, rt2i]: [f64; 4]) -> [f64; 3] {
-    let ix = |i: usize, j: usize| i + j * n;
-    let h21s = h[ix(m + 1, m)];
-    let s = (h[ix(m, m)] - rt2r).abs() + rt2i.abs() + h21s.abs();
-    let h21s = h21s / s;
-    let v = [
-        h21s * h[ix(m, m + 1)] + (h[ix(m, m)] - rt1r) * ((h[ix(m, m)] - rt2r) / s)
-            - rt1i * (rt2i / s),
-        h21s * (h[ix(m, m)] + h[ix(m + 1, m + 1)] - rt1r - rt2r),
-        h21s * h[ix(m + 2, m + 1)],
-    ];
-    let s = v[0].abs() + v[1].abs() + v[2].abs();
-    v.map(|x| x / s)
-}
-
-/// DLAHQR's start of the bulge in the active block l ..= i: the largest m ≤ i − 2 at which the
-/// bulge introduced by [`shift_column`] would leave H[m, m−1] negligible (or m = l). The test
-/// |h_{m,m−1}|·(|v₂| + |v₃|) ≤ ε·|v₁|·(|h_{m−1,m−1}| + |h_{mm}| + |h_{m+1,m+1}|) is homogeneous
-/// in v, so each candidate's v is scaled by one reciprocal instead of DLAHQR's two
-/// normalisations (six divisions per candidate, most of the search's time): the same decisions
-/// except within rounding of the threshold (a test).
-#[inline(always)]
-fn bulge_start(h: &[f64], n: usize, l: usize, i: usize, shifts: [f64; 4]) -> usize {
-    let ix = |i: usize, j: usize| i + j * n;
-    let [rt1r, rt1i, rt2r, rt2i] = shifts;
-    let mut m = i - 2;
-    while m > l {
-        let (h21, hmm) = (h[ix(m + 1, m)], h[ix(m, m)]);
-        let rs = 1.0 / ((hmm - rt2r).abs() + rt2i.abs() + h21.abs());
-        let h21s = h21 * rs;
-        let w0 = h21s * h[ix(m, m + 1)] + (hmm - rt1r) * ((hmm - rt2r) * rs) - rt1i * (rt2i * rs);
-        let w1 = h21s * (hmm + h[ix(m + 1, m + 1)] - rt1r - rt2r);
-        let w2 = h21s * h[ix(m + 2, m + 1)];
-        let h00 = h[ix(m, m - 1)].abs() * (w1.abs() + w2.abs());
-        let h11 = w0.abs() * (h[ix(m - 1, m - 1)].abs() + hmm.abs() + h[ix(m + 1, m + 1)].abs());
-        if h00 <= f64::EPSILON * h11 {
-            break;
-        }
-        m -= 1;
-    }
-    m
-}
-
 /// Apply the rotation [c s; −s c] to the pairs (x[i], y[i]): x ← c·x + s·y, y ← c·y − s·x
 /// (LAPACK's DROT).
 #[inline(always)]
@@ -291,11 +244,32 @@ fn francis<R: Rows>(ops: R, h: &mut [f64], z: &mut [f64], n: usize) -> Option<()
                     (r * s, 0.0, r * s, 0.0)
                 }
             };
-            // two consecutive small subdiagonal entries: the start m of the bulge, and the first
-            // column of the double-shift polynomial there
-            let shifts = [rt1r, rt1i, rt2r, rt2i];
-            let m = bulge_start(h, n, l, i, shifts);
-            let mut v = shift_column(h, n, m, shifts);
+            // two consecutive small subdiagonal entries: the start m of the bulge
+            let mut m = i - 2;
+            let mut v = [0.0f64; 3];
+            loop {
+                let h21s = h[ix(m + 1, m)];
+                let s = (h[ix(m, m)] - rt2r).abs() + rt2i.abs() + h21s.abs();
+                let h21s = h21s / s;
+                v[0] = h21s * h[ix(m, m + 1)] + (h[ix(m, m)] - rt1r) * ((h[ix(m, m)] - rt2r) / s)
+                    - rt1i * (rt2i / s);
+                v[1] = h21s * (h[ix(m, m)] + h[ix(m + 1, m + 1)] - rt1r - rt2r);
+                v[2] = h21s * h[ix(m + 2, m + 1)];
+                let s = v[0].abs() + v[1].abs() + v[2].abs();
+                v[0] /= s;
+                v[1] /= s;
+                v[2] /= s;
+                if m == l {
+                    break;
+                }
+                let h00 = h[ix(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
+                let h11 = v[0].abs()
+                    * (h[ix(m - 1, m - 1)].abs() + h[ix(m, m)].abs() + h[ix(m + 1, m + 1)].abs());
+                if h00 <= ulp * h11 {
+                    break;
+                }
+                m -= 1;
+            }
             // the double-shift QR sweep: chase the bulge from m to i
             for k in m..i {
                 let nr = 3.min(i - k + 1);
@@ -653,67 +627,6 @@ mod tests {
                 );
             }
         }
-    }
-
-    /// DLAHQR's search as written there (each candidate's v normalised twice, then tested).
-    fn bulge_start_dlahqr(h: &[f64], n: usize, l: usize, i: usize, shifts: [f64; 4]) -> usize {
-        let ix = |i: usize, j: usize| i + j * n;
-        let mut m = i - 2;
-        loop {
-            let v = shift_column(h, n, m, shifts);
-            if m == l {
-                return m;
-            }
-            let h00 = h[ix(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
-            let h11 = v[0].abs()
-                * (h[ix(m - 1, m - 1)].abs() + h[ix(m, m)].abs() + h[ix(m + 1, m + 1)].abs());
-            if h00 <= f64::EPSILON * h11 {
-                return m;
-            }
-            m -= 1;
-        }
-    }
-
-    /// The search with one reciprocal per candidate chooses DLAHQR's bulge start: random
-    /// Hessenberg matrices (n = 4 … 12, entries scaled by 10^±100) with one subdiagonal entry
-    /// planted 10⁻¹⁰ … 10⁻²² below its neighbours, so that the test passes or fails near its
-    /// threshold, and real or complex shift pairs. Both outcomes are exercised.
-    #[test]
-    fn bulge_start_is_dlahqrs() {
-        let mut seed = 5u64;
-        let (mut inner, mut total) = (0, 0);
-        for case in 0..4000 {
-            let n = 4 + case % 9;
-            let scale = 10f64.powi([0, 100, -100][case % 3]);
-            let mut h = vec![0.0; n * n];
-            for j in 0..n {
-                for i in 0..(j + 2).min(n) {
-                    h[i + j * n] = scale * lcg(&mut seed);
-                }
-            }
-            let (l, i) = (case % 2, n - 1);
-            let p = l + 1 + (case / 7) % (i - l - 1).max(1);
-            if p < i - 1 {
-                let e = 10f64.powi(-10 - (case % 13) as i32);
-                h[p + (p - 1) * n] *= e;
-            }
-            let (a, b) = (scale * lcg(&mut seed), scale * lcg(&mut seed));
-            let shifts = if case % 4 == 0 {
-                [a, 0.0, a, 0.0]
-            } else {
-                [a, b.abs(), a, -b.abs()]
-            };
-            let m = bulge_start(&h, n, l, i, shifts);
-            assert_eq!(m, bulge_start_dlahqr(&h, n, l, i, shifts), "case {case}");
-            total += 1;
-            if m > l {
-                inner += 1;
-            }
-        }
-        assert!(
-            inner > total / 10 && inner < total,
-            "both outcomes: {inner} of {total}"
-        );
     }
 
     /// The AVX2 row updates give the portable kernel's bits (orders with and without a scalar
