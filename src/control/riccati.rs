@@ -1089,14 +1089,26 @@ const PARALLEL_ORDER: usize = 100;
 /// never below the norm it bounds, and is at most √n above it. Measured on the CAREX/DAREX
 /// collection and the random n = 17 benchmark, Hager's estimate was 0.26–6.6 times ‖P‖₂.
 fn inverse_norm_bound(op: &LyapunovOperator, n: usize) -> Result<(f64, f64), ControlError> {
+    // (the solve gives Ω⁻¹(I) = −P)
+    let p = op.solve_symmetric_in_schur_basis_buf(&identity(n), false)?;
+    Ok((
+        fro(MatRef::from_column_major_slice(&p, n, n)),
+        -trace(&p, n),
+    ))
+}
+
+/// The n×n identity on a plain column-major buffer (the right-hand side of P's solves).
+fn identity(n: usize) -> Vec<f64> {
     let mut id = vec![0.0; n * n];
     for i in 0..n {
         id[i + i * n] = 1.0;
     }
-    // (the solve gives Ω⁻¹(I) = −P)
-    let p = op.solve_symmetric_in_schur_basis_buf(&id, false)?;
-    let trace = -(0..n).map(|i| p[i + i * n]).sum::<f64>();
-    Ok((fro(MatRef::from_column_major_slice(&p, n, n)), trace))
+    id
+}
+
+/// The trace of the n×n column-major `m`.
+fn trace(m: &[f64], n: usize) -> f64 {
+    (0..n).map(|i| m[i + i * n]).sum()
 }
 
 /// Closed-loop eigenvalues, read off the real Schur form of A − BK, and the Lyapunov
@@ -2031,14 +2043,10 @@ mod tests {
                 let acl = a - b * &sol.k;
                 let op = LyapunovOperator::new(acl.as_ref(), discrete).expect("Schur form");
                 let (pnorm, trace_p) = inverse_norm_bound(&op, n).expect("stable closed loop");
-                let mut id = vec![0.0; n * n];
-                for i in 0..n {
-                    id[i + i * n] = 1.0;
-                }
                 let pstar = op
-                    .solve_symmetric_in_schur_basis_buf(&id, true)
+                    .solve_symmetric_in_schur_basis_buf(&identity(n), true)
                     .expect("adjoint solve");
-                let trace_star = -(0..n).map(|i| pstar[i + i * n]).sum::<f64>();
+                let trace_star = -trace(&pstar, n);
                 let tnorm = fro(op.schur().t.as_ref());
                 let kappa = if discrete {
                     (tnorm * tnorm + 1.0) * pnorm
